@@ -1,0 +1,168 @@
+# fibflow -- build, test, demo, install.  See README.md.
+#
+#   make demo        run the embedded default scene -> out/demo.h5
+#   make check       build and run every suite (unit, physics, CLI, scripts)
+#   make deps        install missing Debian/pip packages (as root) or print the command
+#   make all         libfibflow.a, libfibflow.so, fibflow
+#   make install     PREFIX=/usr/local DESTDIR=  (library, headers, fibflow.pc, program)
+#   make valgrind    unit suites under valgrind
+#   make clean
+# Switches: SANITIZE=1 (ASan+UBSan, build/sanitize), WERROR=1.
+
+VERSION     := 0.1.0
+SOMAJOR     := 0
+PREFIX      ?= /usr/local
+prefix      ?= $(PREFIX)
+LIBDIR      ?= $(prefix)/lib
+INCDIR      ?= $(prefix)/include
+BINDIR      ?= $(prefix)/bin
+PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+
+SANITIZE ?= 0
+WERROR   ?= 0
+ifeq ($(SANITIZE),1)
+CONFIG   := sanitize
+OPTFLAGS := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+SANLDFLAGS := -fsanitize=address,undefined
+else
+CONFIG   := release
+OPTFLAGS := -O2 -g
+SANLDFLAGS :=
+endif
+BUILD    ?= build/$(CONFIG)
+# The one place scripts and tests find the program.
+FIBFLOW  := $(BUILD)/fibflow
+
+CC       ?= cc
+PYTHON   ?= python3
+WARN     := -Wall -Wextra -Wpedantic
+ifeq ($(WERROR),1)
+WARN     += -Werror
+endif
+# The HDF5 flavour is named explicitly: the sweep needs MPI, and serial and
+# openmpi libhdf5 must never meet in one process.
+PKGS       := gsl lapacke openblas hdf5-openmpi
+PKGS_DRV   := $(PKGS) inih
+PKGS_TEST  := $(PKGS) check
+PKG_CFLAGS  = $(shell pkg-config --cflags $(PKGS_DRV) check)
+PKG_LIBS    = $(shell pkg-config --libs $(PKGS))
+PKG_LIBS_DRV  = $(shell pkg-config --libs $(PKGS_DRV))
+PKG_LIBS_TEST = $(shell pkg-config --libs $(PKGS_TEST))
+
+ALL_CFLAGS   = -std=c99 $(OPTFLAGS) $(WARN) $(CFLAGS)
+ALL_CPPFLAGS = -Iinclude -Ilib -I$(BUILD) -D_POSIX_C_SOURCE=200809L $(PKG_CFLAGS) $(CPPFLAGS)
+ALL_LDFLAGS  = $(SANLDFLAGS) $(LDFLAGS)
+
+LIB_SRC  := $(sort $(wildcard lib/*.c))
+DRV_COMMON := driver/scene_ini.c
+TEST_SRC := $(sort $(wildcard tests/check_*.c))
+LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/%.o)
+PIC_OBJ  := $(LIB_SRC:%.c=$(BUILD)/pic/%.o)
+DRV_OBJ  := $(DRV_COMMON:%.c=$(BUILD)/%.o)
+TESTS    := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+STATIC   := $(BUILD)/libfibflow.a
+SHARED   := $(BUILD)/libfibflow.so.$(VERSION)
+
+.PHONY: all check check-run demo deps install uninstall valgrind clean bench tests
+.DEFAULT_GOAL := all
+.SECONDARY:
+
+all: $(STATIC) $(SHARED) $(FIBFLOW)
+
+# Rebuild everything when the compiler or flags change (one stamp per build dir).
+FLAGS_NOW := $(CC) $(OPTFLAGS) $(WARN) $(CFLAGS) $(CPPFLAGS) $(LDFLAGS)
+ifneq ($(FLAGS_NOW),$(shell cat $(BUILD)/flags 2>/dev/null))
+$(shell mkdir -p $(BUILD) && echo '$(FLAGS_NOW)' > $(BUILD)/flags)
+endif
+# The git revision, rewritten only when it changes.
+GITREV := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
+ifneq ($(GITREV),$(shell sed -n 's/^#define FIB_GIT_REV "\(.*\)"/\1/p' $(BUILD)/fib_gitrev.h 2>/dev/null))
+$(shell mkdir -p $(BUILD) && echo '#define FIB_GIT_REV "$(GITREV)"' > $(BUILD)/fib_gitrev.h)
+endif
+
+$(BUILD)/%.o: %.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -MMD -MP -c $< -o $@
+
+$(BUILD)/pic/%.o: %.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -fPIC -MMD -MP -c $< -o $@
+
+$(STATIC): $(LIB_OBJ)
+	$(AR) rcs $@ $^
+
+$(SHARED): $(PIC_OBJ)
+	$(CC) -shared -Wl,-soname,libfibflow.so.$(SOMAJOR) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) -lm
+	ln -sf libfibflow.so.$(VERSION) $(BUILD)/libfibflow.so.$(SOMAJOR)
+	ln -sf libfibflow.so.$(SOMAJOR) $(BUILD)/libfibflow.so
+
+$(FIBFLOW): $(BUILD)/driver/fibflow.o $(DRV_OBJ) $(STATIC)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_DRV) -lm
+
+$(BUILD)/tests/%: $(BUILD)/tests/%.o $(STATIC)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) -lm
+
+# The INI-reader test links the driver module it tests.
+$(BUILD)/tests/check_scene_ini: $(BUILD)/tests/check_scene_ini.o $(DRV_OBJ) $(STATIC)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
+
+tests: $(TESTS) $(FIBFLOW)
+
+# check: install what is missing first, then build and run every suite.
+check:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory check-run
+
+# Under SANITIZE=1 the long physics cases (tag "long") are skipped; the plain run skips nothing.
+check-run: tests
+	@FIBFLOW=$(FIBFLOW) BUILD=$(BUILD) SANITIZE=$(SANITIZE) PYTHON=$(PYTHON) \
+	  sh tests/run-suites $(TESTS)
+
+demo:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory all
+	@mkdir -p out
+	$(FIBFLOW) -o out/demo.h5
+
+deps:
+	@sh .ci/deps
+
+valgrind: tests
+	@set -e; for t in $(TESTS); do \
+	  echo "valgrind $$t"; \
+	  CK_FORK=no CK_EXCLUDE_TAGS="long fork" CK_TIMEOUT_MULTIPLIER=50 \
+	    valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+	    $$t; \
+	done
+
+$(BUILD)/fibflow.pc: Makefile
+	@mkdir -p $(BUILD)
+	printf '%s\n' 'prefix=$(prefix)' 'libdir=$(LIBDIR)' 'includedir=$(INCDIR)' '' \
+	  'Name: fibflow' 'Description: Flexible fibers in Stokes flow between walls' \
+	  'Version: $(VERSION)' 'Requires.private: gsl lapacke openblas hdf5-openmpi' \
+	  'Libs: -L$${libdir} -lfibflow' 'Libs.private: -lm' 'Cflags: -I$${includedir}' > $@
+
+# The .pc is generated at install time so it records the install PREFIX.
+install: all
+	@rm -f $(BUILD)/fibflow.pc
+	@$(MAKE) --no-print-directory $(BUILD)/fibflow.pc
+	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCDIR) $(DESTDIR)$(BINDIR) $(DESTDIR)$(PKGCONFIGDIR)
+	install -m 644 $(STATIC) $(DESTDIR)$(LIBDIR)/
+	install -m 755 $(SHARED) $(DESTDIR)$(LIBDIR)/
+	ln -sf libfibflow.so.$(VERSION) $(DESTDIR)$(LIBDIR)/libfibflow.so.$(SOMAJOR)
+	ln -sf libfibflow.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libfibflow.so
+	install -m 644 include/fib*.h $(DESTDIR)$(INCDIR)/
+	install -m 644 $(BUILD)/fibflow.pc $(DESTDIR)$(PKGCONFIGDIR)/
+	install -m 755 $(FIBFLOW) $(DESTDIR)$(BINDIR)/
+
+uninstall:
+	rm -f $(DESTDIR)$(LIBDIR)/libfibflow.a $(DESTDIR)$(LIBDIR)/libfibflow.so \
+	  $(DESTDIR)$(LIBDIR)/libfibflow.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libfibflow.so.$(VERSION) \
+	  $(DESTDIR)$(PKGCONFIGDIR)/fibflow.pc $(DESTDIR)$(BINDIR)/fibflow
+	rm -f $(addprefix $(DESTDIR)$(INCDIR)/,$(notdir $(wildcard include/fib*.h)))
+
+clean:
+	rm -rf build out
+
+-include $(LIB_OBJ:.o=.d) $(PIC_OBJ:.o=.d) $(DRV_OBJ:.o=.d) $(BUILD)/driver/fibflow.d \
+  $(TESTS:=.d)

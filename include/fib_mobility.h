@@ -1,0 +1,97 @@
+/* fib_mobility.h -- the ladder of hydrodynamic models ("rungs").
+ *
+ * A rung maps bead positions r[3n], elastic forces F[3n] and the ambient flow to
+ * bead velocities U[3n] of torque-free beads:
+ *     U = M(r) F + U_amb(r),
+ * where M is the 3n x 3n translational mobility (U from F) and U_amb holds every
+ * ambient-flow term of the model: v0 at the bead centre, its Faxen correction
+ * (a^2/6) lap v0, and the bead-stresslet coupling (physics.md sections 2-4).
+ * Units: d, v_m, f0; eta = 1/pi so mu0 = 1/(6 pi eta a) = 1/3.  Arrays are
+ * interleaved (r[3i + c]); dense matrices are row-major, M[(3i+a)*3n + 3j+b].
+ *
+ * Following GSL and libxc, each rung is a constant table of function pointers
+ * (fib_mobility_type) with a stable name, capability flags and references,
+ * registered once in lib/mobility.c; an instance (fib_mobility) holds the
+ * bead count, geometry, flow and a workspace sized once at allocation.  None of
+ * the operations below allocates.
+ */
+#ifndef FIB_MOBILITY_H
+#define FIB_MOBILITY_H
+
+#include <stddef.h>
+#include "fib_flow.h"
+#include "fib_scene.h"
+
+/* Capability flags (fib_mobility_type.caps). */
+#define FIB_MOB_PAIR      0x01u /* has bead-bead (pair) terms */
+#define FIB_MOB_STRESSLET 0x02u /* includes the bead-stresslet coupling */
+#define FIB_MOB_WALL1     0x04u /* models the wall at z = 0 */
+#define FIB_MOB_WALL2     0x08u /* models the wall at z = h */
+#define FIB_MOB_DENSE     0x10u /* has its own dense assembly (else generic) */
+
+typedef struct fib_mobility fib_mobility;
+
+typedef struct fib_mobility_type {
+  const char *name;        /* registry name, e.g. "rpy" */
+  const char *description; /* one line for the README table */
+  const char *reference;   /* literature, author year journal */
+  unsigned caps;           /* FIB_MOB_* */
+  /* Bytes of workspace for n beads (0 if none); allocated by fib_mobility_alloc. */
+  size_t (*work_size)(size_t n);
+  /* FIB_SUCCESS if this rung can run the scene, else FIB_EREFUSED with a
+   * one-line reason in msg.  NULL: accepts every scene. */
+  int (*accepts)(const fib_scene *s, char *msg, size_t len);
+  /* U[3n] = M(r) F (overwritten).  Required. */
+  int (*apply)(const fib_mobility *m, const double *r, const double *F, double *U);
+  /* U[3n] = ambient terms U_amb(r) (overwritten).  Required. */
+  int (*ambient)(const fib_mobility *m, const double *r, double *U);
+  /* M[9n^2] dense (overwritten).  NULL: generic assembly by applying unit forces. */
+  int (*assemble)(const fib_mobility *m, const double *r, double *M);
+} fib_mobility_type;
+
+/* A rung instance: plain data, readable by rung implementations. */
+struct fib_mobility {
+  const fib_mobility_type *type;
+  size_t n;       /* beads */
+  long walls;     /* 0, 1, 2 (channel.walls) */
+  double h;       /* channel width, d */
+  double a;       /* bead radius, d (1/2) */
+  fib_flow flow;  /* ambient flow (copied) */
+  void *work;     /* type->work_size(n) bytes, owned */
+  double *scratch; /* 6n doubles for the generic assembly, owned */
+};
+
+/* NULL-terminated registry of every rung, cheapest first. */
+extern const fib_mobility_type *const fib_mobility_registry[];
+
+/* The rung named `name`, or NULL. */
+const fib_mobility_type *fib_mobility_lookup(const char *name);
+
+/* Resolve model.rung = auto for a scene: the far-field rung modelling its walls
+ * among those registered (physics.md section 10). Never NULL. */
+const fib_mobility_type *fib_mobility_auto(const fib_scene *s);
+
+/* Allocate an instance for n beads with channel (walls, h) and a copy of *flow.
+ * NULL when out of memory. */
+fib_mobility *fib_mobility_alloc(const fib_mobility_type *T, size_t n, long walls,
+                                 double h, const fib_flow *flow);
+
+/* Free an instance; NULL does nothing. */
+void fib_mobility_free(fib_mobility *m);
+
+/* U = M F, U = U_amb, U = M F + U_amb: U[3n] overwritten; r, F borrowed. */
+int fib_mobility_apply(const fib_mobility *m, const double *r, const double *F, double *U);
+int fib_mobility_ambient(const fib_mobility *m, const double *r, double *U);
+int fib_mobility_velocity(const fib_mobility *m, const double *r, const double *F,
+                          double *U);
+
+/* Dense M[9 n^2] (row-major, overwritten), by the rung's own assembly or, when
+ * it has none, column by column from apply (which then uses the workspace
+ * scratch of 6n doubles that fib_mobility_alloc reserves). */
+int fib_mobility_assemble(const fib_mobility *m, const double *r, double *M);
+
+/* FIB_SUCCESS when the rung accepts the scene, else FIB_EREFUSED and msg. */
+int fib_mobility_accepts(const fib_mobility_type *T, const fib_scene *s, char *msg,
+                         size_t len);
+
+#endif

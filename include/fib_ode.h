@@ -1,0 +1,83 @@
+/* fib_ode.h -- adaptive integration with GSL odeiv2, events and budgets.
+ *
+ * A thin, generic layer over gsl_odeiv2 (GSL 2.7 manual, "Ordinary
+ * Differential Equations"): it advances y' = f(t, y) step by step with any GSL
+ * stepper chosen by name, stops exactly at every output time, locates the zeros
+ * of user event functions g_k(t, y) inside steps (regula falsi, Illinois
+ * variant, on re-integrations from the saved state before the step, with a
+ * second driver so the main stepper's history stays intact), enforces step,
+ * wall-clock and interrupt budgets, and turns every failure into an end code
+ * (FIB_END_*, fib_status.h) instead of a crash.  GSL's error handler must be off
+ * (fib_ode_run turns it off).  Implicit steppers always get a Jacobian: the
+ * problem's, or forward differences (dim + 1 RHS calls) with step
+ * sqrt(eps) max(1, |y_j|).
+ *
+ * fib_ode_run allocates its workspaces once at the start; the right-hand side
+ * and Jacobian are called on caller-sized arrays and should not allocate.
+ */
+#ifndef FIB_ODE_H
+#define FIB_ODE_H
+
+#include <signal.h>
+#include <stddef.h>
+#include <gsl/gsl_odeiv2.h>
+
+/* The ODE.  Callbacks return 0 on success, > 0 when the state is not allowed
+ * (the step is retried smaller), < 0 on a fatal error. */
+typedef struct fib_ode_problem {
+  size_t dim;
+  int (*rhs)(double t, const double *y, double *f, void *ctx);
+  /* Row-major J[i*dim + j] = df_i/dy_j.  NULL: forward differences. */
+  int (*jac)(double t, const double *y, double *J, void *ctx);
+  size_t n_events;                         /* number of event functions */
+  void (*events)(double t, const double *y, double *g, void *ctx); /* g[n_events] */
+  void *ctx;
+} fib_ode_problem;
+
+/* Hooks: each returns 0 to go on or an end code (> 0, FIB_END_*) to stop. */
+typedef struct fib_ode_hooks {
+  /* At t0 and at every output time t0 + k dt_out (and at the final t). */
+  int (*on_output)(double t, const double *y, void *ctx);
+  /* At each located zero of event k; dir = +1 (g rises) or -1. */
+  int (*on_event)(size_t k, int dir, double t, const double *y, void *ctx);
+  /* After each accepted step; may fill detail[0..len) when it stops. */
+  int (*on_step)(double t, const double *y, void *ctx, char *detail, size_t len);
+  void *ctx;
+} fib_ode_hooks;
+
+typedef struct fib_ode_opts {
+  const char *stepper;     /* GSL name: rk2 rk4 rkf45 rkck rk8pd rk1imp rk2imp rk4imp bsimp msadams msbdf */
+  double rtol, atol;       /* gsl_odeiv2_control_y_new(atol, rtol) */
+  double t0, t_end, dt_out;
+  double h0;               /* first trial step (0: dt_out/100) */
+  unsigned long max_steps; /* 0: none */
+  double max_wall_s;       /* 0: none */
+  double event_tol;        /* absolute time tolerance of event location (0: 1e-7) */
+  volatile sig_atomic_t *interrupt; /* non-zero stops with FIB_END_INTERRUPTED; may be NULL */
+} fib_ode_opts;
+
+typedef struct fib_ode_result {
+  int end;                 /* FIB_END_* */
+  char detail[256];        /* words: what happened, where, when */
+  double t;                /* time reached */
+  unsigned long n_steps, n_rhs, n_jac; /* accepted steps, RHS and Jacobian calls (all drivers) */
+  double cpu_s, wall_s;
+} fib_ode_result;
+
+/* The GSL stepper type of a name, or NULL. */
+const gsl_odeiv2_step_type *fib_ode_stepper(const char *name);
+
+/* NULL-terminated list of the stepper names fib_ode_stepper knows. */
+extern const char *const fib_ode_stepper_names[];
+
+/* 1 if the stepper needs a Jacobian (rk1imp rk2imp rk4imp bsimp msbdf). */
+int fib_ode_stepper_implicit(const char *name);
+
+/* Integrate from o->t0 to o->t_end, y[dim] in/out.  Returns FIB_SUCCESS when the
+ * run ended with an end code in res (any of FIB_END_*), FIB_ENAME for an unknown
+ * stepper, FIB_EINVAL for bad options, FIB_ENOMEM.  Allocates its workspaces on
+ * entry and frees them on return. */
+int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_hooks *h,
+                double *y, fib_ode_result *res, char *msg, size_t len);
+
+#endif

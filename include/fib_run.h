@@ -1,0 +1,91 @@
+/* fib_run.h -- one simulation of a validated scene.
+ *
+ * Data flow: scene -> fibers + flow + rung -> ODE right-hand side -> stepper
+ * (fib_ode) -> diagnostics (fib_diag) -> output sink (e.g. fib_h5).  The state
+ * vector is y = (r[3B], q[n_fibers]): all bead positions and, per fiber, the
+ * integral q_f = int v0_x(z_M,f) dt used by the lag_path diagnostic.
+ */
+#ifndef FIB_RUN_H
+#define FIB_RUN_H
+
+#include <signal.h>
+#include <stddef.h>
+#include "fib_scene.h"
+#include "fib_flow.h"
+#include "fib_mobility.h"
+#include "fib_fiber.h"
+
+/* One output frame, borrowed by the sink for the duration of the call. */
+typedef struct fib_frame {
+  long step;             /* accepted steps so far */
+  double t;              /* d/v_m */
+  size_t n_beads, n_fibers;
+  const double *r;       /* [3 n_beads] */
+  const double *obs;     /* [FIB_OBS_COUNT * n_fibers], see fib_diag.h */
+} fib_frame;
+
+/* Flip record of one fiber (arrays owned by the run). */
+typedef struct fib_fiber_result {
+  size_t n_flips;
+  double *flips;         /* [n_flips] times of the zeros of dx, d/v_m */
+  double *z_mid_flip;    /* [n_flips] z_mid at each flip */
+  double *tau;           /* [n_flips - 1] tau_k = flip_{k+1} - flip_k */
+  double *dz_mid;        /* [n_flips - 1] z_mid(flip_{k+1}) - z_mid(flip_k) */
+  double dz_per_tau;     /* mean of dz_mid for k >= 2 (NaN if < 2 points) */
+  double migration_rate; /* LSQ slope of z_mid at flips k >= 2 (NaN if < 2) */
+  double lag_rate;       /* LSQ slope of lag(t) at outputs after flip 1 (NaN if < 2) */
+} fib_fiber_result;
+
+/* Summary of a finished run. */
+typedef struct fib_run_summary {
+  int end;               /* FIB_END_* */
+  char detail[256];
+  double t_final;
+  unsigned long n_steps, n_rhs, n_jac;
+  double cpu_s, wall_s;
+  size_t n_fibers;
+  const fib_fiber_result *fiber; /* [n_fibers] */
+} fib_run_summary;
+
+/* Callbacks of a run (each may be NULL). */
+typedef struct fib_run_hooks {
+  /* Every output frame; a non-zero return stops the run, which then returns FIB_EIO
+   * (its summary still says how far it got). */
+  int (*frame)(void *ctx, const fib_frame *fr);
+  /* Progress at every output frame: time, steps, flips so far (fiber 1). */
+  void (*progress)(void *ctx, double t, double t_end, unsigned long steps, size_t flips);
+  void *ctx;
+  volatile sig_atomic_t *interrupt; /* set by a signal handler: ends as interrupted */
+} fib_run_hooks;
+
+typedef struct fib_run fib_run;
+
+/* Prepare a run of scene s, which must have passed fib_scene_validate (it is
+ * copied).  Allocates all workspaces.  NULL on failure with *status and msg. */
+fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len);
+
+/* Free a run; NULL does nothing. */
+void fib_run_free(fib_run *run);
+
+/* The rung, flow and dimension used by the run (borrowed). */
+const fib_mobility *fib_run_mobility(const fib_run *run);
+size_t fib_run_dim(const fib_run *run);
+
+/* Initial state y0[fib_run_dim] (positions from the scene, q = 0). */
+void fib_run_initial_state(const fib_run *run, double *y);
+
+/* Right-hand side dy/dt at state y (no allocation); returns 0 or FIB_ENONFINITE. */
+int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt);
+
+/* Elastic forces F[3B] of all fibers at positions r[3B] (overwritten). */
+int fib_run_forces(const fib_run *run, const double *r, double *F);
+
+/* Integrate the scene from t = 0.  Returns FIB_SUCCESS when the run ended
+ * with a recorded end code (fib_run_get_summary says which), FIB_EIO when the
+ * frame hook failed, FIB_ENOMEM.  The final state is always delivered as a frame. */
+int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t len);
+
+/* The summary (valid after fib_run_execute, owned by the run). */
+const fib_run_summary *fib_run_get_summary(const fib_run *run);
+
+#endif

@@ -1,0 +1,123 @@
+/* fib_scene.h -- a scene: fibers, channel, ambient flow, model and run options.
+ *
+ * A scene is filled from text through one validating, key-based setter
+ * (physics.md section 10): fib_scene_set(s, "fiber.N", "20", msg, len).  Keys
+ * are "section.key" (the section is what precedes the last dot, so
+ * "fiber.2.z0" is key z0 of section fiber.2).  Defaults are the seed's standard
+ * run.  fib_scene_set checks the type and range of one value; fib_scene_validate
+ * checks what depends on several keys (geometry, flow vs walls, the rung's
+ * applicability) and resolves model.rung = auto.
+ *
+ * Fields of struct fib_scene are readable by the caller; change them only
+ * through fib_scene_set so that every value stays validated.
+ * Units: d, v_m, d/v_m, f0.
+ */
+#ifndef FIB_SCENE_H
+#define FIB_SCENE_H
+
+#include <stddef.h>
+
+#define FIB_BEAD_RADIUS 0.5 /* a = d/2 */
+#define FIB_WORD_MAX 32
+#define FIB_PATH_MAX 1024
+
+/* One fiber's parameters and straight initial placement. */
+typedef struct fib_fiber_spec {
+  long N;                 /* beads, >= 2 */
+  double k, l0, A_bend;   /* stretching f0/d, rest bond d, bending f0 d^2 */
+  double x0, y0, z0;      /* centre of the initial straight fiber, d */
+  double tilt, azimuth;   /* rad: axis above x in the x-z plane; rotation about z */
+  unsigned long set_mask; /* bit i set: key i of the fiber table given explicitly */
+} fib_fiber_spec;
+
+typedef struct fib_scene {
+  size_t n_fibers;        /* >= 1; fibers 2.. inherit unset keys from fiber 1 */
+  fib_fiber_spec *fiber;  /* [n_fibers], owned by the scene */
+  double h;               /* channel.h, d */
+  long walls;             /* channel.walls: 0, 1 (z = 0) or 2 (z = 0 and z = h) */
+  char flow_type[FIB_WORD_MAX];   /* flow.type */
+  double vm, shear_rate;          /* flow.vm, flow.shear_rate */
+  char rung[FIB_WORD_MAX];        /* model.rung as given ("auto" or a name) */
+  char rung_resolved[FIB_WORD_MAX]; /* after fib_scene_validate: the rung that runs */
+  char planar[FIB_WORD_MAX];      /* model.planar: auto | off */
+  double t_end, dt_out;           /* run.t_end, run.dt_out, d/v_m */
+  char stepper[FIB_WORD_MAX];     /* run.stepper: a GSL odeiv2 name */
+  double rtol, atol;              /* run.rtol, run.atol */
+  long max_flips, max_steps;      /* run.max_flips, run.max_steps (0: none) */
+  double max_wall_s;              /* run.max_wall_s, s (0: none) */
+  double min_center_distance;     /* run.min_center_distance, d */
+  char output_file[FIB_PATH_MAX]; /* output.file */
+} fib_scene;
+
+/* Kinds of scene values. */
+typedef enum fib_value_kind { FIB_VALUE_INT, FIB_VALUE_REAL, FIB_VALUE_WORD } fib_value_kind;
+
+/* One resolved scene key, as returned by fib_scene_value_at. */
+typedef struct fib_scene_value {
+  char key[64];           /* the --set name, e.g. "fiber.N", "fiber.2.z0" */
+  fib_value_kind kind;
+  long i;                 /* FIB_VALUE_INT */
+  double x;               /* FIB_VALUE_REAL */
+  const char *s;          /* FIB_VALUE_WORD; points into the scene */
+  const char *unit;       /* "d", "d/v_m", "f0/d", "1", ... */
+} fib_scene_value;
+
+/* Describes one key of the scene table (for --help, README, tests). */
+typedef struct fib_scene_keyinfo {
+  const char *key;         /* "fiber.N", "run.rtol", ...; fiber keys also exist as fiber.K.* */
+  fib_value_kind kind;
+  const char *def;         /* default as text */
+  const char *valid;       /* valid range in words */
+  const char *unit;
+  const char *meaning;
+} fib_scene_keyinfo;
+
+/* Allocate a scene holding the defaults (one fiber).  NULL when out of memory. */
+fib_scene *fib_scene_alloc(void);
+
+/* Free a scene; NULL does nothing. */
+void fib_scene_free(fib_scene *s);
+
+/* Deep copy (for sweeps); NULL when out of memory. */
+fib_scene *fib_scene_clone(const fib_scene *s);
+
+/* Set key `key` (e.g. "fiber.N", "fiber.2.z0", "run.rtol") from text `value`.
+ * Checks that the key exists, that value parses completely as the key's type and
+ * lies in its valid range.  On error the scene is unchanged and msg[0..len)
+ * names the key and the value.  Statuses: FIB_SUCCESS, FIB_EKEY (unknown section
+ * or key), FIB_EVALUE (malformed), FIB_ERANGE, FIB_ENAME (unknown word, e.g.
+ * flow.type = swirl), FIB_ENOMEM. */
+int fib_scene_set(fib_scene *s, const char *key, const char *value, char *msg, size_t len);
+
+/* Whole-scene checks, run after every set and before a run: fiber indices have
+ * no gaps, every initial bead centre lies within [a, h - a] where walls bound it,
+ * initial fibers do not overlap (centre distance < 2a between beads of
+ * different fibers), the flow fits the walls, t_end/dt_out are consistent, the
+ * stepper exists, the rung exists and accepts the scene.  Resolves
+ * model.rung = auto into s->rung_resolved.  On error, bad_key[0..klen) (if not
+ * NULL) receives the --set name of the offending key (e.g. "fiber.2.z0"), so a
+ * caller can say where it was given, and msg says why.  Statuses: FIB_SUCCESS,
+ * FIB_ERANGE, FIB_EGEOMETRY, FIB_ENAME, FIB_EREFUSED. */
+int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size_t len);
+
+/* Number of resolved key/value pairs of this scene (depends on n_fibers). */
+size_t fib_scene_value_count(const fib_scene *s);
+
+/* The idx-th resolved key/value (0 <= idx < count), in a stable order (the
+ * table order of physics.md section 10, fibers 2.. after fiber 1).
+ * FIB_ERANGE past the end.  v->s points into the scene. */
+int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v);
+
+/* The key table: NULL-terminated (key == NULL) array, static storage. */
+const fib_scene_keyinfo *fib_scene_keys(void);
+
+/* Total beads of all fibers, and the first global bead index of fiber f. */
+size_t fib_scene_beads(const fib_scene *s);
+size_t fib_scene_first_bead(const fib_scene *s, size_t f);
+
+/* Initial straight positions of all beads, r[3 * fib_scene_beads(s)]:
+ * bead i (1..N) of a fiber at centre + s_i (cos tilt cos az, cos tilt sin az,
+ * sin tilt), s_i = (i - (N+1)/2) l0. */
+void fib_scene_initial_positions(const fib_scene *s, double *r);
+
+#endif
