@@ -22,8 +22,10 @@
 #include <stddef.h>
 #include <gsl/gsl_odeiv2.h>
 
-/* The ODE.  Callbacks return 0 on success, > 0 when the state is not allowed
- * (the step is retried smaller), < 0 on a fatal error. */
+/* The ODE.  Callbacks return 0 on success; > 0 when the state is not allowed,
+ * the value being the end code (FIB_END_*, e.g. FIB_END_NON_FINITE) to report
+ * if the integrator cannot get past it by retrying smaller steps (the barrier
+ * pattern of ecosystem.md 1.5); < 0 on a fatal error (ends as solver-failure). */
 typedef struct fib_ode_problem {
   size_t dim;
   int (*rhs)(double t, const double *y, double *f, void *ctx);

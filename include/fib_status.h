@@ -55,37 +55,6 @@ fib_error_handler *fib_set_error_handler(fib_error_handler *h, void *ctx);
 int fib_error_raise(int status, char *msg, size_t len, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
-/* How a run ended (physics.md section 7): one word from a closed list.
- * X(enum name, word, normal end?) */
-#define FIB_END_LIST(X)                                \
-  X(FIB_END_NONE, "running", 0)                        \
-  X(FIB_END_T_END, "t-end", 1)                         \
-  X(FIB_END_MAX_FLIPS, "max-flips", 1)                 \
-  X(FIB_END_WALL_CONTACT, "wall-contact", 0)           \
-  X(FIB_END_BEAD_OVERLAP, "bead-overlap", 0)           \
-  X(FIB_END_STEP_UNDERFLOW, "step-underflow", 0)       \
-  X(FIB_END_MAX_STEPS, "max-steps", 0)                 \
-  X(FIB_END_WALL_CLOCK, "wall-clock", 0)               \
-  X(FIB_END_NON_FINITE, "non-finite", 0)               \
-  X(FIB_END_SOLVER_FAILURE, "solver-failure", 0)       \
-  X(FIB_END_INTERRUPTED, "interrupted", 0)
-
-enum fib_end {
-#define FIB_END_ENUM_(name, word, normal) name,
-  FIB_END_LIST(FIB_END_ENUM_)
-#undef FIB_END_ENUM_
-  FIB_END_COUNT_
-};
-
-/* The status word of an end code ("t-end", ...); "unknown" if out of range. */
-const char *fib_end_word(int end);
-
-/* 1 for the normal ends (t-end, max-flips), else 0. */
-int fib_end_is_normal(int end);
-
-/* The end code of a word, or -1. */
-int fib_end_lookup(const char *word);
-
 #endif
     ;
 

@@ -1,0 +1,111 @@
+/* mobility.c -- the rung registry and the generic parts of fib_mobility.h. */
+#include <stdlib.h>
+#include <string.h>
+#include "fib_mobility.h"
+#include "fib_status.h"
+#include "mobility_internal.h"
+
+extern const fib_mobility_type fib_mobility_free_draining, fib_mobility_rpy;
+
+/* Cheapest first; adding a rung adds one line here (style.md). */
+const fib_mobility_type *const fib_mobility_registry[] = {
+    &fib_mobility_free_draining,
+    &fib_mobility_rpy,
+    NULL,
+};
+
+const fib_mobility_type *fib_mobility_lookup(const char *name) {
+  for (size_t i = 0; name && fib_mobility_registry[i]; i++)
+    if (strcmp(fib_mobility_registry[i]->name, name) == 0) return fib_mobility_registry[i];
+  return NULL;
+}
+
+/* physics.md section 10: auto is the far-field rung that models the scene's
+ * walls.  Until the wall rungs are registered every scene resolves to rpy;
+ * the lookups below pick them up as soon as they enter the registry. */
+const fib_mobility_type *fib_mobility_auto(const fib_scene *s) {
+  static const char *const by_walls[3] = {"rpy", "rpy-wall1", "rpy-wall2"};
+  const fib_mobility_type *T = NULL;
+  if (s && s->walls >= 0 && s->walls <= 2) T = fib_mobility_lookup(by_walls[s->walls]);
+  return T ? T : &fib_mobility_rpy;
+}
+
+fib_mobility *fib_mobility_alloc(const fib_mobility_type *T, size_t n, long walls, double h,
+                                 const fib_flow *flow) {
+  if (!T || n == 0) return NULL;
+  fib_mobility *m = calloc(1, sizeof *m);
+  if (!m) return NULL;
+  m->type = T;
+  m->n = n;
+  m->walls = walls;
+  m->h = h;
+  m->a = FIB_BEAD_RADIUS;
+  if (flow) m->flow = *flow;
+  else m->flow.type = &fib_flow_none;
+  size_t ws = T->work_size ? T->work_size(n) : 0;
+  m->work = ws ? calloc(1, ws) : NULL;
+  m->scratch = malloc(6 * n * sizeof *m->scratch);
+  if ((ws && !m->work) || !m->scratch) {
+    fib_mobility_free(m);
+    return NULL;
+  }
+  return m;
+}
+
+void fib_mobility_free(fib_mobility *m) {
+  if (!m) return;
+  free(m->work);
+  free(m->scratch);
+  free(m);
+}
+
+int fib_mobility_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
+  return m->type->apply(m, r, F, U);
+}
+
+int fib_mobility_ambient(const fib_mobility *m, const double *r, double *U) {
+  return m->type->ambient(m, r, U);
+}
+
+int fib_mobility_velocity(const fib_mobility *m, const double *r, const double *F,
+                          double *U) {
+  int st = m->type->apply(m, r, F, U);
+  if (st) return st;
+  /* The ambient part goes through the scratch so U = M F + U_amb needs no
+   * second caller array. */
+  double *amb = m->scratch;
+  st = m->type->ambient(m, r, amb);
+  if (st) return st;
+  for (size_t i = 0; i < 3 * m->n; i++) U[i] += amb[i];
+  return FIB_SUCCESS;
+}
+
+int fib_mobility_assemble(const fib_mobility *m, const double *r, double *M) {
+  if (m->type->assemble) return m->type->assemble(m, r, M);
+  /* Generic fallback (SUNDIALS style): column j of M is M e_j. */
+  size_t d = 3 * m->n;
+  double *e = m->scratch, *col = m->scratch + d;
+  memset(e, 0, d * sizeof *e);
+  for (size_t j = 0; j < d; j++) {
+    e[j] = 1.0;
+    int st = m->type->apply(m, r, e, col);
+    e[j] = 0.0;
+    if (st) return st;
+    for (size_t i = 0; i < d; i++) M[i * d + j] = col[i];
+  }
+  return FIB_SUCCESS;
+}
+
+int fib_mobility_accepts(const fib_mobility_type *T, const fib_scene *s, char *msg,
+                         size_t len) {
+  if (!T) return fib_error_raise(FIB_ENAME, msg, len, "no such rung");
+  return T->accepts ? T->accepts(s, msg, len) : FIB_SUCCESS;
+}
+
+void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U) {
+  double c = m->a * m->a / 6.0, v[3], lap[3];
+  for (size_t i = 0; i < m->n; i++) {
+    fib_flow_eval(&m->flow, r + 3 * i, v, NULL, lap);
+    for (int p = 0; p < 3; p++) U[3 * i + p] = v[p] + c * lap[p];
+  }
+}

@@ -1,0 +1,11 @@
+/* mobility_internal.h -- internal helpers shared by the rung files (not API). */
+#ifndef FIB_MOBILITY_INTERNAL_H
+#define FIB_MOBILITY_INTERNAL_H
+
+#include "fib_mobility.h"
+
+/* U[3n] = v0(r_i) + (a^2/6) lap v0(r_i): the ambient velocity of a free sphere
+ * by Faxen's first law (Faxen 1922; hydro-reference.md section 6), overwritten. */
+void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U);
+
+#endif

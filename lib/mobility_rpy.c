@@ -1,0 +1,114 @@
+/* mobility_rpy.c -- the `rpy` rung: unbounded Rotne-Prager-Yamakawa mobility with
+ * overlap regularisation plus the bead-stresslet coupling of torque-free beads.
+ *   U_i = v0(r_i) + (a^2/6) lap v0(r_i) + mu0 F_i
+ *         + sum_{j != i} [ M^RPY(r_i - r_j) F_j + dU^S(r_i - r_j; E0(r_j)) ]
+ * Kernels and references in rpy_kernels.h (Rotne & Prager 1969; Wajnryb et al.
+ * 2013; physics.md section 4).  Walls are ignored hydrodynamically (they still
+ * bound the channel): the crude, cheap end of the wall trade (physics.md 3).
+ *
+ * Both pair terms are evaluated once per unordered pair: the mobility block is
+ * even in r (M_ij = M_ji) and the stresslet kernel is odd in r^. */
+#include <math.h>
+#include <string.h>
+#include "fib_mobility.h"
+#include "fib_status.h"
+#include "mobility_internal.h"
+#include "rpy_kernels.h"
+
+static double mu0(const fib_mobility *m) { return 1.0 / (6.0 * m->a); }
+
+/* Unit vector and distance of d = r_i - r_j; n = 0 for coincident centres (where
+ * every kernel's r^ part has a vanishing coefficient). */
+static double pair_geometry(const double *ri, const double *rj, double n[3]) {
+  double d[3] = {ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2]};
+  double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  double inv = r > 0.0 ? 1.0 / r : 0.0;
+  for (int p = 0; p < 3; p++) n[p] = d[p] * inv;
+  return r;
+}
+
+static int rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
+  double mu = mu0(m), a = m->a;
+  size_t n = m->n;
+  for (size_t i = 0; i < 3 * n; i++) U[i] = mu * F[i];
+  for (size_t i = 0; i < n; i++) {
+    const double *Fi = F + 3 * i;
+    for (size_t j = i + 1; j < n; j++) {
+      const double *Fj = F + 3 * j;
+      double e[3], f, g;
+      double rij = pair_geometry(r + 3 * i, r + 3 * j, e);
+      fib_rpy_tt(rij, a, &f, &g);
+      f *= mu;
+      g *= mu;
+      double eFj = e[0] * Fj[0] + e[1] * Fj[1] + e[2] * Fj[2];
+      double eFi = e[0] * Fi[0] + e[1] * Fi[1] + e[2] * Fi[2];
+      for (int p = 0; p < 3; p++) {
+        U[3 * i + p] += f * Fj[p] + g * e[p] * eFj;
+        U[3 * j + p] += f * Fi[p] + g * e[p] * eFi;
+      }
+    }
+  }
+  return FIB_SUCCESS;
+}
+
+/* Workspace: the ambient strain E0(r_j) of every bead, 9n doubles. */
+static size_t rpy_work_size(size_t n) { return 9 * n * sizeof(double); }
+
+static int rpy_ambient(const fib_mobility *m, const double *r, double *U) {
+  size_t n = m->n;
+  double *E = m->work;
+  fib_mobility_faxen(m, r, U);
+  if (m->flow.type == &fib_flow_none) return FIB_SUCCESS; /* no strain anywhere */
+  for (size_t i = 0; i < n; i++) fib_flow_strain(&m->flow, r + 3 * i, E + 9 * i);
+  for (size_t i = 0; i < n; i++) {
+    for (size_t j = i + 1; j < n; j++) {
+      double e[3], al, be, dUi[3], dUj[3];
+      double rij = pair_geometry(r + 3 * i, r + 3 * j, e);
+      fib_rpy_stresslet(rij, m->a, &al, &be);
+      fib_rpy_stresslet_apply(al, be, e, E + 9 * j, dUi); /* on i from j's stresslet */
+      fib_rpy_stresslet_apply(al, be, e, E + 9 * i, dUj); /* on j from i's: kernel odd in e */
+      for (int p = 0; p < 3; p++) {
+        U[3 * i + p] += dUi[p];
+        U[3 * j + p] -= dUj[p];
+      }
+    }
+  }
+  return FIB_SUCCESS;
+}
+
+static int rpy_assemble(const fib_mobility *m, const double *r, double *M) {
+  size_t n = m->n, d = 3 * n;
+  double mu = mu0(m);
+  for (size_t i = 0; i < n; i++) {
+    for (size_t j = i; j < n; j++) {
+      double blk[9];
+      if (i == j) {
+        for (int p = 0; p < 9; p++) blk[p] = (p % 4 == 0) ? mu : 0.0;
+      } else {
+        double e[3], f, g;
+        fib_rpy_tt(pair_geometry(r + 3 * i, r + 3 * j, e), m->a, &f, &g);
+        for (int p = 0; p < 3; p++)
+          for (int q = 0; q < 3; q++) blk[3 * p + q] = mu * ((p == q ? f : 0.0) + g * e[p] * e[q]);
+      }
+      for (int p = 0; p < 3; p++)
+        for (int q = 0; q < 3; q++) {
+          M[(3 * i + p) * d + 3 * j + q] = blk[3 * p + q];
+          M[(3 * j + q) * d + 3 * i + p] = blk[3 * p + q];
+        }
+    }
+  }
+  return FIB_SUCCESS;
+}
+
+const fib_mobility_type fib_mobility_rpy = {
+    .name = "rpy",
+    .description = "unbounded RPY (overlap-regularised) + bead-stresslet coupling + Faxen",
+    .reference = "Rotne & Prager, J. Chem. Phys. 50, 4831 (1969); Wajnryb, Mizerski, Zuk & "
+                 "Szymczak, J. Fluid Mech. 731, R3 (2013)",
+    .caps = FIB_MOB_PAIR | FIB_MOB_STRESSLET | FIB_MOB_DENSE,
+    .work_size = rpy_work_size,
+    .accepts = NULL,
+    .apply = rpy_apply,
+    .ambient = rpy_ambient,
+    .assemble = rpy_assemble,
+};

@@ -1,0 +1,380 @@
+/* ode.c -- stepping, output times, event location and budgets over GSL odeiv2
+ * (fib_ode.h).  The main loop calls gsl_odeiv2_evolve_apply on the driver's own
+ * objects one step at a time (ecosystem.md 1.1), so it knows the state before
+ * every step; zeros of the event functions found between two steps are located
+ * by re-integrating from that state with a second driver. */
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <gsl/gsl_errno.h>
+#include "fib_ode.h"
+#include "fib_status.h"
+
+/* RHS barrier codes handed through GSL: offset so they never collide with
+ * GSL's own error numbers (GSL_EFAULT = 3, GSL_EBADFUNC = 9, ...). */
+#define BARRIER_BASE 1000
+
+static const struct {
+  const char *name;
+  const gsl_odeiv2_step_type *const *type;
+  int implicit;
+} steppers[] = {
+    {"rk2", &gsl_odeiv2_step_rk2, 0},       {"rk4", &gsl_odeiv2_step_rk4, 0},
+    {"rkf45", &gsl_odeiv2_step_rkf45, 0},   {"rkck", &gsl_odeiv2_step_rkck, 0},
+    {"rk8pd", &gsl_odeiv2_step_rk8pd, 0},   {"rk1imp", &gsl_odeiv2_step_rk1imp, 1},
+    {"rk2imp", &gsl_odeiv2_step_rk2imp, 1}, {"rk4imp", &gsl_odeiv2_step_rk4imp, 1},
+    {"bsimp", &gsl_odeiv2_step_bsimp, 1},   {"msadams", &gsl_odeiv2_step_msadams, 0},
+    {"msbdf", &gsl_odeiv2_step_msbdf, 1},
+};
+#define N_STEPPERS (sizeof steppers / sizeof steppers[0])
+
+const char *const fib_ode_stepper_names[] = {
+    "rk2", "rk4", "rkf45", "rkck", "rk8pd", "rk1imp", "rk2imp", "rk4imp", "bsimp", "msadams", "msbdf", NULL,
+};
+
+static int stepper_index(const char *name) {
+  for (size_t i = 0; name && i < N_STEPPERS; i++)
+    if (strcmp(name, steppers[i].name) == 0) return (int)i;
+  return -1;
+}
+
+const gsl_odeiv2_step_type *fib_ode_stepper(const char *name) {
+  int i = stepper_index(name);
+  return i < 0 ? NULL : *steppers[i].type;
+}
+
+int fib_ode_stepper_implicit(const char *name) {
+  int i = stepper_index(name);
+  return i < 0 ? 0 : steppers[i].implicit;
+}
+
+/* Everything one integration needs, allocated once in fib_ode_run. */
+typedef struct ode_work {
+  const fib_ode_problem *p;
+  unsigned long n_rhs, n_jac;
+  int barrier;                  /* last barrier end code the RHS returned in this step */
+  double *fd_f0, *fd_f1, *fd_y; /* finite-difference Jacobian scratch [dim] */
+  double *y_prev, *y_lo, *y_mid; /* states before the step and of the event bracket */
+  double *g_prev, *g_now, *g_tmp; /* event values [n_events] */
+  double *root_t, *root_y;       /* located roots of one step [n_events], states [n_events*dim] */
+  int *root_dir;
+  size_t *root_k;
+} ode_work;
+
+static int wrap_rhs(double t, const double y[], double f[], void *params) {
+  ode_work *w = params;
+  w->n_rhs++;
+  int st = w->p->rhs(t, y, f, w->p->ctx);
+  if (st < 0) return GSL_EBADFUNC;
+  if (st > 0) {
+    w->barrier = st;
+    return BARRIER_BASE + st;
+  }
+  return GSL_SUCCESS;
+}
+
+/* Forward differences, step sqrt(eps) max(1, |y_j|) (ecosystem.md 1.7);
+ * dfdt likewise so bsimp sees a non-autonomous RHS correctly. */
+static int wrap_jac(double t, const double y[], double *dfdy, double dfdt[], void *params) {
+  ode_work *w = params;
+  const fib_ode_problem *p = w->p;
+  size_t n = p->dim;
+  w->n_jac++;
+  int st;
+  if (p->jac) {
+    st = p->jac(t, y, dfdy, p->ctx);
+    if (st) return st < 0 ? GSL_EBADFUNC : BARRIER_BASE + st;
+  }
+  const double sq = sqrt(DBL_EPSILON);
+  if ((st = wrap_rhs(t, y, w->fd_f0, w)) != GSL_SUCCESS) return st;
+  double dt = sq * fmax(1.0, fabs(t));
+  if ((st = wrap_rhs(t + dt, y, w->fd_f1, w)) != GSL_SUCCESS) return st;
+  for (size_t i = 0; i < n; i++) dfdt[i] = (w->fd_f1[i] - w->fd_f0[i]) / dt;
+  if (p->jac) return GSL_SUCCESS;
+  memcpy(w->fd_y, y, n * sizeof *y);
+  for (size_t j = 0; j < n; j++) {
+    double dy = sq * fmax(1.0, fabs(y[j]));
+    w->fd_y[j] = y[j] + dy;
+    dy = w->fd_y[j] - y[j]; /* the step actually representable */
+    st = wrap_rhs(t, w->fd_y, w->fd_f1, w);
+    w->fd_y[j] = y[j];
+    if (st != GSL_SUCCESS) return st;
+    for (size_t i = 0; i < n; i++) dfdy[i * n + j] = (w->fd_f1[i] - w->fd_f0[i]) / dy;
+  }
+  return GSL_SUCCESS;
+}
+
+static double now_s(clockid_t id) {
+  struct timespec ts;
+  clock_gettime(id, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int sign_of(double g) { return (g > 0.0) - (g < 0.0); }
+
+/* Turn a GSL status of evolve_apply into an end code with words. */
+static int end_of_gsl(int st, double t, char *detail, size_t len) {
+  if (st >= BARRIER_BASE && st - BARRIER_BASE < FIB_END_COUNT_) {
+    int end = st - BARRIER_BASE;
+    snprintf(detail, len, "the state became inadmissible (%s) at t = %.9g; the step shrank to nothing",
+             fib_end_word(end), t);
+    return end;
+  }
+  if (st == GSL_FAILURE) {
+    snprintf(detail, len, "the step size underflowed at t = %.9g (required accuracy not reachable)", t);
+    return FIB_END_STEP_UNDERFLOW;
+  }
+  snprintf(detail, len, "the GSL stepper failed at t = %.9g: %s (GSL error %d)", t,
+           gsl_strerror(st), st);
+  return FIB_END_SOLVER_FAILURE;
+}
+
+/* Integrate (t0, y0) -> t1 with the event driver into y (dim). */
+static int advance(gsl_odeiv2_driver *ed, double h, double t0, const double *y0, double t1,
+                   double *y, size_t dim) {
+  memcpy(y, y0, dim * sizeof *y);
+  if (t1 <= t0) return GSL_SUCCESS;
+  gsl_odeiv2_driver_reset_hstart(ed, fmin(h, t1 - t0));
+  double t = t0;
+  return gsl_odeiv2_driver_apply(ed, &t, t1, y);
+}
+
+/* Locate the zero of event k in (ta, tb) by regula falsi with the Illinois
+ * modification (Dowell & Jarratt, BIT 11, 168, 1971), each trial point reached by
+ * re-integration from the bracket's left end.  On success *t_root and y_root. */
+static int locate(ode_work *w, gsl_odeiv2_driver *ed, double h, size_t k, double ta,
+                  const double *ya, double ga, double tb, const double *yb, double gb,
+                  double tol, double *t_root, double *y_root) {
+  const fib_ode_problem *p = w->p;
+  size_t dim = p->dim;
+  double tl = ta, gl = ga, tr = tb, gr = gb, tm = tb, tm_old = ta;
+  int side = 0;
+  memcpy(w->y_lo, ya, dim * sizeof *ya);
+  memcpy(y_root, yb, dim * sizeof *yb);
+  for (int it = 0; it < 200 && tr - tl > tol; it++) {
+    tm = tr - gr * (tr - tl) / (gr - gl);
+    double wdt = tr - tl;
+    if (!(tm > tl + 1e-3 * wdt && tm < tr - 1e-3 * wdt)) tm = 0.5 * (tl + tr);
+    int st = advance(ed, h, tl, w->y_lo, tm, w->y_mid, dim);
+    if (st != GSL_SUCCESS) return st;
+    p->events(tm, w->y_mid, w->g_tmp, p->ctx);
+    double gm = w->g_tmp[k];
+    memcpy(y_root, w->y_mid, dim * sizeof *y_root);
+    if (gm == 0.0) break;
+    if (sign_of(gm) == sign_of(gl)) {
+      tl = tm;
+      gl = gm;
+      memcpy(w->y_lo, w->y_mid, dim * sizeof *y_root);
+      if (side == -1) gr *= 0.5;
+      side = -1;
+    } else {
+      tr = tm;
+      gr = gm;
+      if (side == 1) gl *= 0.5;
+      side = 1;
+    }
+    /* Superlinear convergence: successive estimates this close bound the error. */
+    if (fabs(tm - tm_old) < 0.1 * tol) break;
+    tm_old = tm;
+  }
+  *t_root = tm;
+  return GSL_SUCCESS;
+}
+
+static void free_work(ode_work *w) {
+  free(w->fd_f0); free(w->fd_f1); free(w->fd_y);
+  free(w->y_prev); free(w->y_lo); free(w->y_mid);
+  free(w->g_prev); free(w->g_now); free(w->g_tmp);
+  free(w->root_t); free(w->root_y); free(w->root_dir); free(w->root_k);
+}
+
+int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_hooks *hk,
+                double *y, fib_ode_result *res, char *msg, size_t len) {
+  memset(res, 0, sizeof *res);
+  res->end = FIB_END_NONE;
+  res->t = o->t0;
+  const gsl_odeiv2_step_type *T = fib_ode_stepper(o->stepper);
+  if (!T) return fib_error_raise(FIB_ENAME, msg, len, "unknown stepper \"%s\"", o->stepper ? o->stepper : "");
+  if (!p || !p->rhs || p->dim == 0 || !(o->t_end > o->t0) || !(o->dt_out > 0.0) ||
+      !(o->rtol > 0.0) || !(o->atol > 0.0) || (p->n_events && !p->events))
+    return fib_error_raise(FIB_EINVAL, msg, len, "invalid ODE problem or options");
+  gsl_set_error_handler_off(); /* the default handler aborts (ecosystem.md 1.6) */
+
+  size_t dim = p->dim, ne = p->n_events;
+  ode_work w;
+  memset(&w, 0, sizeof w);
+  w.p = p;
+  w.fd_f0 = malloc(dim * sizeof(double));
+  w.fd_f1 = malloc(dim * sizeof(double));
+  w.fd_y = malloc(dim * sizeof(double));
+  w.y_prev = malloc(dim * sizeof(double));
+  w.y_lo = malloc(dim * sizeof(double));
+  w.y_mid = malloc(dim * sizeof(double));
+  size_t nev = ne ? ne : 1;
+  w.g_prev = malloc(nev * sizeof(double));
+  w.g_now = malloc(nev * sizeof(double));
+  w.g_tmp = malloc(nev * sizeof(double));
+  w.root_t = malloc(nev * sizeof(double));
+  w.root_y = malloc(nev * dim * sizeof(double));
+  w.root_dir = malloc(nev * sizeof(int));
+  w.root_k = malloc(nev * sizeof(size_t));
+  gsl_odeiv2_system sys = {wrap_rhs, wrap_jac, dim, &w};
+  double span = fmin(o->dt_out, o->t_end - o->t0);
+  double h = o->h0 > 0.0 ? o->h0 : 1e-3 * span;
+  gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, T, h, o->atol, o->rtol);
+  gsl_odeiv2_driver *ed = ne ? gsl_odeiv2_driver_alloc_y_new(&sys, T, h, o->atol, o->rtol) : NULL;
+  if (!w.fd_f0 || !w.fd_f1 || !w.fd_y || !w.y_prev || !w.y_lo || !w.y_mid || !w.g_prev ||
+      !w.g_now || !w.g_tmp || !w.root_t || !w.root_y || !w.root_dir || !w.root_k || !d ||
+      (ne && !ed)) {
+    free_work(&w);
+    if (d) gsl_odeiv2_driver_free(d);
+    if (ed) gsl_odeiv2_driver_free(ed);
+    return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the integrator (dim %zu)", dim);
+  }
+
+  double tol_ev = o->event_tol > 0.0 ? o->event_tol : 1e-7;
+  double wall0 = now_s(CLOCK_MONOTONIC), cpu0 = (double)clock() / CLOCKS_PER_SEC;
+  double t = o->t0;
+  int end = FIB_END_NONE;
+  char *det = res->detail;
+  size_t dlen = sizeof res->detail;
+  unsigned long k_out = 1;
+  double t_next = fmin(o->t0 + o->dt_out, o->t_end);
+  unsigned tiny_steps = 0;
+  int out_done = 0; /* has the current t been delivered as output? */
+
+  if (ne) p->events(t, y, w.g_prev, p->ctx);
+  if (hk && hk->on_output) end = hk->on_output(t, y, hk->ctx);
+  out_done = 1;
+
+  while (end == FIB_END_NONE) {
+    if (o->interrupt && *o->interrupt) {
+      snprintf(det, dlen, "interrupted by a signal at t = %.9g", t);
+      end = FIB_END_INTERRUPTED;
+      break;
+    }
+    if (o->max_steps && res->n_steps >= o->max_steps) {
+      snprintf(det, dlen, "step budget run.max_steps = %lu used up at t = %.9g", o->max_steps, t);
+      end = FIB_END_MAX_STEPS;
+      break;
+    }
+    if (o->max_wall_s > 0.0 && now_s(CLOCK_MONOTONIC) - wall0 > o->max_wall_s) {
+      snprintf(det, dlen, "wall-clock budget run.max_wall_s = %g s used up at t = %.9g", o->max_wall_s, t);
+      end = FIB_END_WALL_CLOCK;
+      break;
+    }
+    double t_prev = t, h_try = h;
+    memcpy(w.y_prev, y, dim * sizeof *y);
+    int clipped = h_try > t_next - t;
+    if (!tiny_steps) w.barrier = 0;
+    int st = gsl_odeiv2_evolve_apply(d->e, d->c, d->s, &sys, &t, t_next, &h, y);
+    if (st != GSL_SUCCESS) {
+      /* evolve leaves t, y at the last good state */
+      end = end_of_gsl(st, t, det, dlen);
+      break;
+    }
+    res->n_steps++;
+    out_done = 0;
+    /* Steps at the resolution of t make no progress; against an RHS barrier
+     * this is how the barrier ends the run (ecosystem.md 1.5). */
+    if (t - t_prev <= 1e-13 * fmax(fabs(t), span)) tiny_steps++;
+    else tiny_steps = 0;
+    if (tiny_steps >= 50) {
+      end = w.barrier ? w.barrier : FIB_END_STEP_UNDERFLOW;
+      snprintf(det, dlen, "%s at t = %.9g: the step size fell to the resolution of t",
+               w.barrier ? "the state became inadmissible" : "no progress", t);
+      break;
+    }
+    /* A step shortened to land on an output time says nothing about the
+     * natural step size: keep the longer suggestion (only if it did land there;
+     * a step shrunk by failures must keep its smaller size). */
+    if (clipped && t == t_next && h < h_try) h = h_try;
+    int finite = 1;
+    for (size_t i = 0; i < dim; i++) finite &= isfinite(y[i]);
+    if (!finite) {
+      memcpy(y, w.y_prev, dim * sizeof *y);
+      t = t_prev;
+      snprintf(det, dlen, "the state became non-finite in the step from t = %.9g", t_prev);
+      end = FIB_END_NON_FINITE;
+      break;
+    }
+    if (ne) {
+      p->events(t, y, w.g_now, p->ctx);
+      size_t nr = 0;
+      for (size_t k = 0; k < ne; k++) {
+        int sp = sign_of(w.g_prev[k]), sn = sign_of(w.g_now[k]);
+        if (sp == 0 || sp == sn) continue;
+        double tr;
+        int ls = locate(&w, ed, h, k, t_prev, w.y_prev, w.g_prev[k], t, y, w.g_now[k], tol_ev, &tr,
+                        w.root_y + nr * dim);
+        if (ls != GSL_SUCCESS) {
+          end = end_of_gsl(ls, t_prev, det, dlen);
+          break;
+        }
+        w.root_t[nr] = tr;
+        w.root_dir[nr] = sp < 0 ? 1 : -1;
+        w.root_k[nr] = k;
+        nr++;
+      }
+      if (end != FIB_END_NONE) break;
+      /* Deliver the roots of this step in time order (insertion sort: few). */
+      for (size_t a = 0; a < nr; a++) {
+        size_t best = a;
+        for (size_t b = a + 1; b < nr; b++)
+          if (w.root_t[b] < w.root_t[best]) best = b;
+        if (best != a) {
+          double tt = w.root_t[a]; w.root_t[a] = w.root_t[best]; w.root_t[best] = tt;
+          int dd = w.root_dir[a]; w.root_dir[a] = w.root_dir[best]; w.root_dir[best] = dd;
+          size_t kk = w.root_k[a]; w.root_k[a] = w.root_k[best]; w.root_k[best] = kk;
+          for (size_t i = 0; i < dim; i++) {
+            double v = w.root_y[a * dim + i];
+            w.root_y[a * dim + i] = w.root_y[best * dim + i];
+            w.root_y[best * dim + i] = v;
+          }
+        }
+        if (hk && hk->on_event) {
+          int e = hk->on_event(w.root_k[a], w.root_dir[a], w.root_t[a], w.root_y + a * dim, hk->ctx);
+          if (e != FIB_END_NONE) {
+            /* The run ends at the event itself. */
+            end = e;
+            t = w.root_t[a];
+            memcpy(y, w.root_y + a * dim, dim * sizeof *y);
+            break;
+          }
+        }
+      }
+      memcpy(w.g_prev, w.g_now, ne * sizeof *w.g_now);
+      if (end != FIB_END_NONE) break;
+    }
+    if (hk && hk->on_step) {
+      end = hk->on_step(t, y, hk->ctx, det, dlen);
+      if (end != FIB_END_NONE) break;
+    }
+    if (t >= t_next) {
+      if (hk && hk->on_output) end = hk->on_output(t, y, hk->ctx);
+      out_done = 1;
+      if (t >= o->t_end && end == FIB_END_NONE) {
+        snprintf(det, dlen, "reached t_end = %.9g", o->t_end);
+        end = FIB_END_T_END;
+      }
+      k_out++;
+      t_next = fmin(o->t0 + (double)k_out * o->dt_out, o->t_end);
+    }
+  }
+  /* The final state is always an output frame. */
+  if (!out_done && hk && hk->on_output) hk->on_output(t, y, hk->ctx);
+
+  res->end = end;
+  res->t = t;
+  res->n_rhs = w.n_rhs;
+  res->n_jac = w.n_jac;
+  res->wall_s = now_s(CLOCK_MONOTONIC) - wall0;
+  res->cpu_s = (double)clock() / CLOCKS_PER_SEC - cpu0;
+  gsl_odeiv2_driver_free(d);
+  if (ed) gsl_odeiv2_driver_free(ed);
+  free_work(&w);
+  return FIB_SUCCESS;
+}

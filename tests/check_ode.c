@@ -1,0 +1,258 @@
+/* check_ode.c -- the integration layer (lib/ode.c) against exact solutions. */
+#include <string.h>
+#include <gsl/gsl_math.h>
+#include "fibtest.h"
+#include "fib_ode.h"
+#include "fib_status.h"
+
+/* Damped rotation y' = A y, A = [[-c, w], [-w, -c]]: exact solution from (1, 0)
+ * is e^{-ct} (cos wt, -sin wt). */
+typedef struct { double c, w; int use_jac; } rot_ctx;
+
+static int rot_rhs(double t, const double *y, double *f, void *ctx) {
+  (void)t;
+  rot_ctx *r = ctx;
+  f[0] = -r->c * y[0] + r->w * y[1];
+  f[1] = -r->w * y[0] - r->c * y[1];
+  return 0;
+}
+
+static int rot_jac(double t, const double *y, double *J, void *ctx) {
+  (void)t; (void)y;
+  rot_ctx *r = ctx;
+  J[0] = -r->c; J[1] = r->w; J[2] = -r->w; J[3] = -r->c;
+  return 0;
+}
+
+static void rot_events(double t, const double *y, double *g, void *ctx) {
+  (void)t; (void)ctx;
+  g[0] = y[0];
+}
+
+typedef struct { size_t n_out; double last_out; int bad_grid; double dt;
+                 size_t n_ev; double ev_t[64]; int ev_dir[64]; long stop_after; } rec_ctx;
+
+static int rec_output(double t, const double *y, void *ctx) {
+  (void)y;
+  rec_ctx *r = ctx;
+  /* Output times are exact multiples of dt_out (or the end). */
+  double k = t / r->dt;
+  if (fabs(k - floor(k + 0.5)) > 1e-12 * fmax(1.0, k)) r->bad_grid++;
+  r->n_out++;
+  r->last_out = t;
+  return 0;
+}
+
+static int rec_event(size_t k, int dir, double t, const double *y, void *ctx) {
+  (void)k; (void)y;
+  rec_ctx *r = ctx;
+  if (r->n_ev < 64) { r->ev_t[r->n_ev] = t; r->ev_dir[r->n_ev] = dir; }
+  r->n_ev++;
+  return (r->stop_after && (long)r->n_ev >= r->stop_after) ? FIB_END_MAX_FLIPS : 0;
+}
+
+static fib_ode_opts opts(const char *stepper, double tol, double t_end, double dt_out) {
+  fib_ode_opts o;
+  memset(&o, 0, sizeof o);
+  o.stepper = stepper;
+  o.rtol = tol;
+  o.atol = tol;
+  o.t0 = 0.0;
+  o.t_end = t_end;
+  o.dt_out = dt_out;
+  return o;
+}
+
+/* Global error at t = 10 against the exact solution, one stepper. */
+static double rot_error(const char *name, double tol, fib_ode_result *res, rec_ctx *rec) {
+  rot_ctx rc = {0.1, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_opts o = opts(name, tol, 10.0, 1.0);
+  memset(rec, 0, sizeof *rec);
+  rec->dt = 1.0;
+  fib_ode_hooks h = {rec_output, NULL, NULL, rec};
+  double y[2] = {1.0, 0.0};
+  char msg[256];
+  ck_assert_int_eq(fib_ode_run(&p, &o, &h, y, res, msg, sizeof msg), FIB_SUCCESS);
+  double e = exp(-1.0);
+  return hypot(y[0] - e * cos(10.0), y[1] + e * sin(10.0));
+}
+
+/* Every GSL stepper, implicit ones with the finite-difference Jacobian, on the
+ * exact solution: the error is small and shrinks when the tolerance does
+ * (convergence: any order >= 1 gains at least 100^(1/2) = 10 for a 100x
+ * tighter tolerance; 3 is asserted), outputs land on the grid. */
+START_TEST(test_linear_every_stepper) {
+  const char *name = fib_ode_stepper_names[_i];
+  double tol = strcmp(name, "rk1imp") == 0 ? 1e-4 : 1e-6; /* first order: keep it affordable */
+  fib_ode_result res;
+  rec_ctx rec;
+  double e1 = rot_error(name, tol, &res, &rec);
+  ck_assert_str_eq(fib_end_word(res.end), "t-end");
+  ck_assert_double_eq(res.t, 10.0);
+  ck_assert_int_eq(rec.n_out, 11);
+  ck_assert_int_eq(rec.bad_grid, 0);
+  if (fib_ode_stepper_implicit(name)) ck_assert_uint_gt(res.n_jac, 0);
+  double e2 = rot_error(name, 1e-2 * tol, &res, &rec);
+  /* bsimp is exact for a linear system with an exact Jacobian: at the
+   * round-off floor there is nothing left to converge. */
+  ck_assert_msg(e1 < 0.05 && (e2 < e1 / 3.0 || e1 < 1e-13), "%s: error %.3g at tol %.1g, %.3g at tol %.1g", name,
+                e1, tol, e2, 1e-2 * tol);
+}
+END_TEST
+
+/* The problem's own Jacobian is used when given (same accuracy, fewer RHS calls). */
+START_TEST(test_user_jacobian) {
+  rot_ctx rc = {0.1, 1.0, 0};
+  fib_ode_problem p_fd = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_problem p_an = {2, rot_rhs, rot_jac, 0, NULL, &rc};
+  fib_ode_opts o = opts("bsimp", 1e-9, 10.0, 10.0);
+  double y1[2] = {1, 0}, y2[2] = {1, 0};
+  fib_ode_result r1, r2;
+  ck_assert_int_eq(fib_ode_run(&p_fd, &o, NULL, y1, &r1, NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(fib_ode_run(&p_an, &o, NULL, y2, &r2, NULL, 0), FIB_SUCCESS);
+  ck_assert_double_eq_tol(y1[0], y2[0], 1e-7);
+  ck_assert_uint_lt(r2.n_rhs, r1.n_rhs);
+}
+END_TEST
+
+/* Events: the zeros of y0 = e^{-ct} cos t are t_k = pi/2 + k pi exactly, with
+ * alternating directions (first one falling).  Located to 1e-6 in time. */
+START_TEST(test_event_location) {
+  static const char *const names[] = {"rk8pd", "msbdf", "rkf45", "bsimp"};
+  rot_ctx rc = {0.05, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc};
+  fib_ode_opts o = opts(names[_i], 1e-10, 20.0, 5.0);
+  rec_ctx rec = {0};
+  rec.dt = 5.0;
+  fib_ode_hooks h = {rec_output, rec_event, NULL, &rec};
+  double y[2] = {1, 0};
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&p, &o, &h, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(rec.n_ev, 6); /* pi/2 .. 11 pi/2 < 20 */
+  for (size_t k = 0; k < rec.n_ev; k++) {
+    double exact = M_PI_2 + (double)k * M_PI;
+    ck_assert_msg(fabs(rec.ev_t[k] - exact) < 1e-6, "%s: event %zu at %.12g, exact %.12g",
+                  names[_i], k, rec.ev_t[k], exact);
+    ck_assert_int_eq(rec.ev_dir[k], (k % 2 == 0) ? -1 : 1);
+  }
+}
+END_TEST
+
+/* An event hook can end the run, which then stops at the event itself. */
+START_TEST(test_event_stops_run) {
+  rot_ctx rc = {0.0, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc};
+  fib_ode_opts o = opts("rk8pd", 1e-10, 100.0, 1.0);
+  rec_ctx rec = {0};
+  rec.dt = 1.0;
+  rec.stop_after = 3;
+  fib_ode_hooks h = {rec_output, rec_event, NULL, &rec};
+  double y[2] = {1, 0};
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&p, &o, &h, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_str_eq(fib_end_word(res.end), "max-flips");
+  ck_assert_double_eq_tol(res.t, 2.5 * M_PI, 1e-6);
+  ck_assert_double_eq_tol(y[0], 0.0, 1e-6);
+  ck_assert_double_eq(rec.last_out, res.t); /* final state delivered */
+}
+END_TEST
+
+/* y' = 1 with a barrier at y = 0.5: the RHS refuses the state beyond it, the
+ * integrator shrinks the step onto the barrier and reports the RHS's end code. */
+static int barrier_rhs(double t, const double *y, double *f, void *ctx) {
+  (void)t; (void)ctx;
+  if (y[0] > 0.5) return FIB_END_WALL_CONTACT;
+  f[0] = 1.0;
+  return 0;
+}
+
+START_TEST(test_barrier) {
+  fib_ode_problem p = {1, barrier_rhs, NULL, 0, NULL, NULL};
+  fib_ode_opts o = opts(fib_ode_stepper_names[_i], 1e-8, 10.0, 1.0);
+  double y[1] = {0.0};
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_str_eq(fib_end_word(res.end), "wall-contact");
+  ck_assert_double_le(y[0], 0.5);
+  ck_assert_double_gt(y[0], 0.5 - 1e-6);
+}
+END_TEST
+
+/* y' = y^2, y(0) = 1 blows up at t = 1: the run must end before t = 1 with a
+ * named failure, never a crash or a NaN state. */
+static int blowup_rhs(double t, const double *y, double *f, void *ctx) {
+  (void)t; (void)ctx;
+  f[0] = y[0] * y[0];
+  return 0;
+}
+
+START_TEST(test_blowup) {
+  fib_ode_problem p = {1, blowup_rhs, NULL, 0, NULL, NULL};
+  fib_ode_opts o = opts(fib_ode_stepper_names[_i], 1e-8, 2.0, 0.5);
+  double y[1] = {1.0};
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_msg(res.end == FIB_END_STEP_UNDERFLOW || res.end == FIB_END_NON_FINITE ||
+                    res.end == FIB_END_SOLVER_FAILURE,
+                "%s ended with %s", fib_ode_stepper_names[_i], fib_end_word(res.end));
+  ck_assert_double_lt(res.t, 1.01); /* the numerical blow-up lags the exact t = 1 slightly */
+  ck_assert(isfinite(y[0]));
+  ck_assert(strlen(res.detail) > 0);
+}
+END_TEST
+
+START_TEST(test_budgets) {
+  rot_ctx rc = {0.1, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_opts o = opts("rkf45", 1e-10, 1000.0, 1.0);
+  o.max_steps = 25;
+  double y[2] = {1, 0};
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_str_eq(fib_end_word(res.end), "max-steps");
+  ck_assert_uint_eq(res.n_steps, 25);
+
+  volatile sig_atomic_t flag = 1;
+  o.max_steps = 0;
+  o.interrupt = &flag;
+  y[0] = 1; y[1] = 0;
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, NULL, 0), FIB_SUCCESS);
+  ck_assert_str_eq(fib_end_word(res.end), "interrupted");
+}
+END_TEST
+
+START_TEST(test_bad_options) {
+  rot_ctx rc = {0.1, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_opts o = opts("rk45", 1e-6, 1.0, 1.0);
+  double y[2] = {1, 0};
+  fib_ode_result res;
+  char msg[128];
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, msg, sizeof msg), FIB_ENAME);
+  ck_assert_ptr_nonnull(strstr(msg, "rk45"));
+  ck_assert_ptr_null(fib_ode_stepper("nope"));
+  o = opts("rk8pd", 1e-6, -1.0, 1.0);
+  ck_assert_int_eq(fib_ode_run(&p, &o, NULL, y, &res, msg, sizeof msg), FIB_EINVAL);
+}
+END_TEST
+
+static Suite *ode_suite(void) {
+  Suite *s = suite_create("ode");
+  TCase *tc = tcase_create("core");
+  tcase_set_timeout(tc, 60);
+  size_t n = 0;
+  while (fib_ode_stepper_names[n]) n++;
+  tcase_add_loop_test(tc, test_linear_every_stepper, 0, (int)n);
+  tcase_add_test(tc, test_user_jacobian);
+  tcase_add_loop_test(tc, test_event_location, 0, 4);
+  tcase_add_test(tc, test_event_stops_run);
+  tcase_add_loop_test(tc, test_barrier, 0, (int)n);
+  tcase_add_loop_test(tc, test_blowup, 0, (int)n);
+  tcase_add_test(tc, test_budgets);
+  tcase_add_test(tc, test_bad_options);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+FIB_CHECK_MAIN(ode_suite)
