@@ -1,0 +1,342 @@
+/* run.c -- one simulation: scene -> forces + rung -> ODE -> diagnostics -> sink
+ * (fib_run.h).  Everything is allocated in fib_run_alloc; the right-hand side
+ * only reads the run's workspaces. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fib_run.h"
+#include "fib_diag.h"
+#include "fib_ode.h"
+#include "fib_status.h"
+
+/* Running least-squares sums for the lag_rate slope (no storage of samples). */
+typedef struct lsq { double n, sx, sy, sxx, sxy, x0; } lsq;
+
+struct fib_run {
+  fib_scene *scene;
+  size_t B, nf, dim;
+  fib_fiber *fib;   /* [nf] elastic parameters */
+  size_t *first;    /* [nf] first global bead */
+  fib_flow flow;
+  fib_mobility *mob;
+  double *F;        /* [3B] forces */
+  double *obs;      /* [FIB_OBS_COUNT nf] at the current output */
+  double *obs_ev;   /* [FIB_OBS_COUNT nf] at an event */
+  double *xM0;      /* [nf] */
+  fib_fiber_result *fr; /* [nf] */
+  size_t *cap;      /* [nf] capacity of the flip arrays */
+  lsq *lag;         /* [nf] */
+  fib_run_summary sum;
+  const fib_run_hooks *hooks;
+  unsigned long steps;
+  int io_failed;
+  char *msg;
+  size_t msg_len;
+};
+
+const fib_mobility *fib_run_mobility(const fib_run *run) { return run->mob; }
+size_t fib_run_dim(const fib_run *run) { return run->dim; }
+const fib_run_summary *fib_run_get_summary(const fib_run *run) { return &run->sum; }
+
+void fib_run_free(fib_run *run) {
+  if (!run) return;
+  if (run->fr)
+    for (size_t f = 0; f < run->nf; f++) {
+      free(run->fr[f].flips);
+      free(run->fr[f].z_mid_flip);
+      free(run->fr[f].tau);
+      free(run->fr[f].dz_mid);
+    }
+  free(run->fr);
+  free(run->cap);
+  free(run->lag);
+  free(run->fib);
+  free(run->first);
+  free(run->F);
+  free(run->obs);
+  free(run->obs_ev);
+  free(run->xM0);
+  fib_mobility_free(run->mob);
+  fib_scene_free(run->scene);
+  free(run);
+}
+
+fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
+  int st = FIB_ENOMEM;
+  fib_run *run = calloc(1, sizeof *run);
+  if (!run) goto fail;
+  run->scene = fib_scene_clone(s);
+  if (!run->scene) goto fail;
+  s = run->scene;
+  run->nf = s->n_fibers;
+  run->B = fib_scene_beads(s);
+  run->dim = 3 * run->B + run->nf;
+  const fib_mobility_type *T = fib_mobility_lookup(s->rung_resolved);
+  if (!T) {
+    st = fib_error_raise(FIB_ENAME, msg, len, "model.rung = %s: not a registered rung (was the scene validated?)",
+                         s->rung_resolved);
+    goto fail_quiet;
+  }
+  run->flow.type = fib_flow_lookup(s->flow_type);
+  if (!run->flow.type) {
+    st = fib_error_raise(FIB_ENAME, msg, len, "flow.type = %s: unknown flow", s->flow_type);
+    goto fail_quiet;
+  }
+  run->flow.vm = s->vm;
+  run->flow.shear_rate = s->shear_rate;
+  run->flow.h = s->h;
+  run->fib = calloc(run->nf, sizeof *run->fib);
+  run->first = calloc(run->nf, sizeof *run->first);
+  run->F = calloc(3 * run->B, sizeof *run->F);
+  run->obs = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs);
+  run->obs_ev = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs_ev);
+  run->xM0 = calloc(run->nf, sizeof *run->xM0);
+  run->fr = calloc(run->nf, sizeof *run->fr);
+  run->cap = calloc(run->nf, sizeof *run->cap);
+  run->lag = calloc(run->nf, sizeof *run->lag);
+  run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
+  if (!run->fib || !run->first || !run->F || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
+      !run->cap || !run->lag || !run->mob)
+    goto fail;
+  for (size_t f = 0; f < run->nf; f++) {
+    const fib_fiber_spec *sp = &s->fiber[f];
+    run->fib[f].n = (size_t)sp->N;
+    run->fib[f].k = sp->k;
+    run->fib[f].l0 = sp->l0;
+    run->fib[f].A_bend = sp->A_bend;
+    run->first[f] = fib_scene_first_bead(s, f);
+  }
+  return run;
+fail:
+  st = fib_error_raise(FIB_ENOMEM, msg, len, "out of memory preparing the run");
+fail_quiet:
+  fib_run_free(run);
+  if (status) *status = st;
+  return NULL;
+}
+
+void fib_run_initial_state(const fib_run *run, double *y) {
+  fib_scene_initial_positions(run->scene, y);
+  for (size_t f = 0; f < run->nf; f++) y[3 * run->B + f] = 0.0;
+}
+
+int fib_run_forces(const fib_run *run, const double *r, double *F) {
+  for (size_t f = 0; f < run->nf; f++) {
+    size_t o = 3 * run->first[f];
+    int st = fib_fiber_forces(&run->fib[f], r + o, F + o);
+    if (st) return st;
+  }
+  return FIB_SUCCESS;
+}
+
+/* Centroid of fiber f. */
+static void centroid(const fib_run *run, size_t f, const double *r, double c[3]) {
+  size_t n = run->fib[f].n;
+  const double *rf = r + 3 * run->first[f];
+  c[0] = c[1] = c[2] = 0.0;
+  for (size_t i = 0; i < n; i++)
+    for (int p = 0; p < 3; p++) c[p] += rf[3 * i + p];
+  for (int p = 0; p < 3; p++) c[p] /= (double)n;
+}
+
+int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt) {
+  (void)t; /* the ambient flows are steady */
+  int st = fib_run_forces(run, y, run->F);
+  if (st) return st;
+  st = fib_mobility_velocity(run->mob, y, run->F, dydt);
+  if (st) return st;
+  /* q_f' = v0_x(z_M,f): the path integral behind lag_path (physics.md 6). */
+  for (size_t f = 0; f < run->nf; f++) {
+    double c[3], v[3];
+    centroid(run, f, y, c);
+    fib_flow_eval(&run->flow, c, v, NULL, NULL);
+    dydt[3 * run->B + f] = v[0];
+  }
+  return FIB_SUCCESS;
+}
+
+/* ODE callbacks: a failed force or velocity evaluation (a collapsed bond, a
+ * non-finite rung result) is a barrier: the integrator retries smaller and ends
+ * the run as non-finite if it cannot get past it. */
+static int ode_rhs(double t, const double *y, double *f, void *ctx) {
+  return fib_run_rhs(ctx, t, y, f) ? FIB_END_NON_FINITE : 0;
+}
+
+static void ode_events(double t, const double *y, double *g, void *ctx) {
+  (void)t;
+  fib_run *run = ctx;
+  for (size_t f = 0; f < run->nf; f++) g[f] = fib_diag_dx(run->scene, f, y);
+}
+
+/* Global bead b -> (fiber, bead within fiber), both 1-based, for messages. */
+static void bead_name(const fib_run *run, size_t b, size_t *f1, size_t *i1) {
+  size_t f = 0;
+  while (f + 1 < run->nf && run->first[f + 1] <= b) f++;
+  *f1 = f + 1;
+  *i1 = b - run->first[f] + 1;
+}
+
+static int on_step(double t, const double *y, void *ctx, char *det, size_t len) {
+  fib_run *run = ctx;
+  const fib_scene *s = run->scene;
+  run->steps++;
+  for (size_t b = 0; b < run->B && s->walls > 0; b++) {
+    double z = y[3 * b + 2];
+    int below = z <= 0.0, above = s->walls == 2 && z >= s->h;
+    if (below || above) {
+      size_t f1, i1;
+      bead_name(run, b, &f1, &i1);
+      snprintf(det, len, "bead %zu of fiber %zu reached the wall z = %g at t = %.9g (z = %.9g)", i1, f1,
+               below ? 0.0 : s->h, t, z);
+      return FIB_END_WALL_CONTACT;
+    }
+  }
+  double dmin = s->min_center_distance;
+  if (dmin > 0.0) {
+    double d2min = dmin * dmin;
+    for (size_t i = 0; i < run->B; i++)
+      for (size_t j = i + 1; j < run->B; j++) {
+        const double *a = y + 3 * i, *b = y + 3 * j;
+        double d2 = (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                    (a[2] - b[2]) * (a[2] - b[2]);
+        if (d2 < d2min) {
+          size_t fi, ii, fj, ij;
+          bead_name(run, i, &fi, &ii);
+          bead_name(run, j, &fj, &ij);
+          snprintf(det, len,
+                   "bead %zu of fiber %zu and bead %zu of fiber %zu came within %.6g of each other "
+                   "(run.min_center_distance = %g) at t = %.9g",
+                   ii, fi, ij, fj, sqrt(d2), dmin, t);
+          return FIB_END_BEAD_OVERLAP;
+        }
+      }
+  }
+  return 0;
+}
+
+static int on_output(double t, const double *y, void *ctx) {
+  fib_run *run = ctx;
+  size_t nf = run->nf;
+  fib_diag_eval(run->scene, &run->flow, t, y, y + 3 * run->B, run->xM0, run->obs);
+  /* lag_rate: least-squares slope of lag(t) after the first flip. */
+  for (size_t f = 0; f < nf; f++) {
+    if (run->fr[f].n_flips == 0) continue;
+    lsq *L = &run->lag[f];
+    if (L->n == 0) L->x0 = t;
+    double x = t - L->x0, v = run->obs[FIB_OBS_LAG * nf + f];
+    L->n += 1;
+    L->sx += x;
+    L->sy += v;
+    L->sxx += x * x;
+    L->sxy += x * v;
+  }
+  const fib_run_hooks *h = run->hooks;
+  if (h && h->frame) {
+    fib_frame fr = {(long)run->steps, t, run->B, nf, y, run->obs};
+    if (h->frame(h->ctx, &fr)) {
+      run->io_failed = 1;
+      return FIB_END_SOLVER_FAILURE;
+    }
+  }
+  if (h && h->progress) h->progress(h->ctx, t, run->scene->t_end, run->steps, run->fr[0].n_flips);
+  return 0;
+}
+
+static int on_event(size_t k, int dir, double t, const double *y, void *ctx) {
+  (void)dir;
+  fib_run *run = ctx;
+  fib_fiber_result *r = &run->fr[k];
+  if (r->n_flips == run->cap[k]) {
+    size_t cap = run->cap[k] ? 2 * run->cap[k] : 16;
+    double *a = realloc(r->flips, cap * sizeof *a);
+    if (a) r->flips = a;
+    double *b = realloc(r->z_mid_flip, cap * sizeof *b);
+    if (b) r->z_mid_flip = b;
+    if (!a || !b) return FIB_END_SOLVER_FAILURE;
+    run->cap[k] = cap;
+  }
+  fib_diag_eval(run->scene, &run->flow, t, y, y + 3 * run->B, run->xM0, run->obs_ev);
+  r->flips[r->n_flips] = t;
+  r->z_mid_flip[r->n_flips] = run->obs_ev[FIB_OBS_Z_MID * run->nf + k];
+  r->n_flips++;
+  long mf = run->scene->max_flips;
+  if (mf > 0) {
+    for (size_t f = 0; f < run->nf; f++)
+      if (run->fr[f].n_flips < (size_t)mf) return 0;
+    return FIB_END_MAX_FLIPS; /* every fiber has flipped max_flips times */
+  }
+  return 0;
+}
+
+/* Per-fiber tumbling times and migration measures from the flips (physics.md 6). */
+static int finish_fiber(fib_run *run, size_t f) {
+  fib_fiber_result *r = &run->fr[f];
+  size_t m = r->n_flips > 0 ? r->n_flips - 1 : 0;
+  r->tau = malloc((m ? m : 1) * sizeof *r->tau);
+  r->dz_mid = malloc((m ? m : 1) * sizeof *r->dz_mid);
+  if (!r->tau || !r->dz_mid) return FIB_ENOMEM;
+  double sum = 0.0;
+  for (size_t k = 0; k < m; k++) {
+    r->tau[k] = r->flips[k + 1] - r->flips[k];
+    r->dz_mid[k] = r->z_mid_flip[k + 1] - r->z_mid_flip[k];
+    if (k >= 1) sum += r->dz_mid[k];
+  }
+  /* k >= 2 in the 1-based numbering: the first tumble is a start-up transient. */
+  r->dz_per_tau = m >= 3 ? sum / (double)(m - 1) : NAN;
+  r->migration_rate = r->n_flips >= 3 ? fib_diag_slope(r->flips + 1, r->z_mid_flip + 1, r->n_flips - 1) : NAN;
+  const lsq *L = &run->lag[f];
+  double den = L->n * L->sxx - L->sx * L->sx;
+  r->lag_rate = (L->n >= 2 && den > 0.0) ? (L->n * L->sxy - L->sx * L->sy) / den : NAN;
+  return FIB_SUCCESS;
+}
+
+int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t len) {
+  const fib_scene *s = run->scene;
+  double *y = malloc(run->dim * sizeof *y);
+  if (!y) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the state");
+  fib_run_initial_state(run, y);
+  for (size_t f = 0; f < run->nf; f++) {
+    double c[3];
+    centroid(run, f, y, c);
+    run->xM0[f] = c[0];
+  }
+  run->hooks = hooks;
+  run->steps = 0;
+  fib_ode_problem p = {run->dim, ode_rhs, NULL, run->nf, ode_events, run};
+  fib_ode_opts o;
+  memset(&o, 0, sizeof o);
+  o.stepper = s->stepper;
+  o.rtol = s->rtol;
+  o.atol = s->atol;
+  o.t0 = 0.0;
+  o.t_end = s->t_end;
+  o.dt_out = s->dt_out;
+  o.max_steps = (unsigned long)s->max_steps;
+  o.max_wall_s = s->max_wall_s;
+  o.event_tol = 1e-7; /* flips to 1e-6 in time, with margin (physics.md 6) */
+  o.interrupt = hooks ? hooks->interrupt : NULL;
+  fib_ode_hooks oh = {on_output, on_event, on_step, run};
+  fib_ode_result res;
+  int st = fib_ode_run(&p, &o, &oh, y, &res, msg, len);
+  free(y);
+  if (st) return st;
+  fib_run_summary *sum = &run->sum;
+  sum->end = res.end;
+  memcpy(sum->detail, res.detail, sizeof sum->detail);
+  if (res.end == FIB_END_MAX_FLIPS)
+    snprintf(sum->detail, sizeof sum->detail, "every fiber flipped run.max_flips = %ld times by t = %.9g",
+             s->max_flips, res.t);
+  sum->t_final = res.t;
+  sum->n_steps = res.n_steps;
+  sum->n_rhs = res.n_rhs;
+  sum->n_jac = res.n_jac;
+  sum->cpu_s = res.cpu_s;
+  sum->wall_s = res.wall_s;
+  sum->n_fibers = run->nf;
+  sum->fiber = run->fr;
+  for (size_t f = 0; f < run->nf; f++)
+    if (finish_fiber(run, f)) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the summary");
+  if (run->io_failed) return fib_error_raise(FIB_EIO, msg, len, "writing an output frame failed at t = %.9g", res.t);
+  return FIB_SUCCESS;
+}

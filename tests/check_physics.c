@@ -1,0 +1,146 @@
+/* check_physics.c -- whole runs against physical oracles (tag "long": skipped
+ * under the sanitizers, never in the plain run). */
+#include <string.h>
+#include <gsl/gsl_math.h>
+#include "fibtest.h"
+#include "fibflow.h"
+
+/* Build and validate a scene from "key=value" pairs (NULL-terminated). */
+static fib_scene *scene_of(const char *const *kv) {
+  fib_scene *s = fib_scene_alloc();
+  ck_assert_ptr_nonnull(s);
+  char msg[256], key[64], bad[64];
+  for (; *kv; kv++) {
+    const char *eq = strchr(*kv, '=');
+    ck_assert_ptr_nonnull(eq);
+    size_t n = (size_t)(eq - *kv);
+    memcpy(key, *kv, n);
+    key[n] = 0;
+    ck_assert_msg(fib_scene_set(s, key, eq + 1, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  }
+  ck_assert_msg(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg) == FIB_SUCCESS, "%s: %s", bad, msg);
+  return s;
+}
+
+/* What the tests watch along a run. */
+typedef struct watch {
+  size_t frames;
+  double max_dev_z;      /* max |z_i - z0| over beads and frames */
+  double max_abs_dz;     /* max |dz| of fiber 1 */
+  double z0, t_last, xM_last, dz_last, zM_first, zM_max_dev;
+} watch;
+
+static int watch_frame(void *ctx, const fib_frame *fr) {
+  watch *w = ctx;
+  size_t nf = fr->n_fibers;
+  for (size_t b = 0; b < fr->n_beads; b++) {
+    double d = fabs(fr->r[3 * b + 2] - w->z0);
+    if (d > w->max_dev_z) w->max_dev_z = d;
+  }
+  double dz = fr->obs[FIB_OBS_DZ * nf];
+  if (fabs(dz) > w->max_abs_dz) w->max_abs_dz = fabs(dz);
+  double zM = fr->obs[FIB_OBS_Z_M * nf];
+  if (w->frames == 0) w->zM_first = zM;
+  if (fabs(zM - w->zM_first) > w->zM_max_dev) w->zM_max_dev = fabs(zM - w->zM_first);
+  w->t_last = fr->t;
+  w->xM_last = fr->obs[FIB_OBS_X_M * nf];
+  w->dz_last = dz;
+  w->frames++;
+  return 0;
+}
+
+static fib_run *run_scene(const fib_scene *s, watch *w) {
+  int st = 0;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(run != NULL, "%s", msg);
+  fib_run_hooks h = {watch_frame, NULL, w, NULL};
+  ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  return run;
+}
+
+/* Oracle: on the centreline of plane Poiseuille flow the strain vanishes and a
+ * straight fiber along x feels no force, so every bead moves with
+ * v0(h/2) + Faxen = v_m (1 - (4/3) a^2/h^2) (physics.md 2, 9): the fiber only
+ * translates, at exactly that speed, for every rung. */
+START_TEST(test_centreline_translates) {
+  const char *rung = fib_mobility_registry[_i]->name;
+  char rk[64];
+  snprintf(rk, sizeof rk, "model.rung=%s", rung);
+  const char *kv[] = {"fiber.z0=25", "run.t_end=400", "run.dt_out=20", rk, NULL};
+  fib_scene *s = scene_of(kv);
+  watch w = {0};
+  w.z0 = 25.0;
+  fib_run *run = run_scene(s, &w);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  ck_assert_str_eq(fib_end_word(sum->end), "t-end");
+  ck_assert_uint_eq(sum->fiber[0].n_flips, 0);
+  ck_assert_double_lt(w.max_dev_z, 1e-10);
+  double a = FIB_BEAD_RADIUS, h = 50.0, speed = 1.0 - (4.0 / 3.0) * a * a / (h * h);
+  fib_ck_rel(w.xM_last, speed * 400.0, 1e-9);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+/* Oracle (physics.md 3): force-only models keep the straight aligned fiber at
+ * a fixed point (free: dz stays exactly 0), while the bead-stresslet coupling
+ * of rpy rotates it out of alignment by itself, in Jeffery's sense for the
+ * local shear (positive shear below the centreline: the leading end goes
+ * down, dz < 0). */
+START_TEST(test_rpy_starts_to_rotate) {
+  const char *kv_rpy[] = {"fiber.z0=15", "run.t_end=300", "run.dt_out=10", "model.rung=rpy", NULL};
+  const char *kv_free[] = {"fiber.z0=15", "run.t_end=300", "run.dt_out=10", "model.rung=free", NULL};
+  fib_scene *s1 = scene_of(kv_rpy), *s2 = scene_of(kv_free);
+  watch w1 = {0}, w2 = {0};
+  w1.z0 = w2.z0 = 15.0;
+  fib_run *r1 = run_scene(s1, &w1), *r2 = run_scene(s2, &w2);
+  ck_assert_double_lt(w1.dz_last, -0.1);
+  ck_assert_double_eq(w2.max_abs_dz, 0.0);
+  fib_run_free(r1);
+  fib_run_free(r2);
+  fib_scene_free(s1);
+  fib_scene_free(s2);
+}
+END_TEST
+
+/* Oracle (physics.md 9): a stiff, fore-aft symmetric fiber in unbounded
+ * simple shear tumbles periodically (reversibility of Stokes flow under
+ * x -> -x), so successive tumbling times agree and it does not migrate in z. */
+START_TEST(test_stiff_fiber_tumbles_periodically) {
+  const char *kv[] = {"channel.walls=0", "flow.type=shear", "flow.shear_rate=1", "flow.vm=0",
+                      "fiber.N=5", "fiber.z0=0", "fiber.A=200", "fiber.k=2000",
+                      "run.t_end=400", "run.dt_out=1", "run.rtol=1e-9", "run.atol=1e-11",
+                      "run.max_flips=6", "model.rung=rpy", NULL};
+  fib_scene *s = scene_of(kv);
+  watch w = {0};
+  fib_run *run = run_scene(s, &w);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
+  const fib_fiber_result *fr = &sum->fiber[0];
+  ck_assert_uint_eq(fr->n_flips, 6);
+  for (size_t k = 1; k + 1 < fr->n_flips; k++)
+    ck_assert_msg(fabs(fr->tau[k] - fr->tau[0]) < 1e-4 * fr->tau[0], "tau_%zu = %.10g, tau_1 = %.10g",
+                  k + 1, fr->tau[k], fr->tau[0]);
+  for (size_t k = 0; k + 1 < fr->n_flips; k++) ck_assert_double_lt(fabs(fr->dz_mid[k]), 1e-6);
+  ck_assert_double_lt(w.zM_max_dev, 1e-6);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+static Suite *physics_suite(void) {
+  Suite *s = suite_create("physics");
+  TCase *tc = tcase_create("runs");
+  tcase_set_tags(tc, "long");
+  tcase_set_timeout(tc, 300);
+  size_t n = 0;
+  while (fib_mobility_registry[n]) n++;
+  tcase_add_loop_test(tc, test_centreline_translates, 0, (int)n);
+  tcase_add_test(tc, test_rpy_starts_to_rotate);
+  tcase_add_test(tc, test_stiff_fiber_tumbles_periodically);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+FIB_CHECK_MAIN(physics_suite)
