@@ -1,0 +1,181 @@
+/* check_run.c -- the run module (lib/run.c): state layout, exact relaxations,
+ * end statuses. */
+#include <string.h>
+#include <gsl/gsl_math.h>
+#include "fibtest.h"
+#include "fibflow.h"
+
+static fib_scene *scene_of(const char *const *kv) {
+  fib_scene *s = fib_scene_alloc();
+  ck_assert_ptr_nonnull(s);
+  char msg[256], key[64], bad[64];
+  for (; *kv; kv++) {
+    const char *eq = strchr(*kv, '=');
+    size_t n = (size_t)(eq - *kv);
+    memcpy(key, *kv, n);
+    key[n] = 0;
+    ck_assert_msg(fib_scene_set(s, key, eq + 1, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  }
+  ck_assert_msg(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg) == FIB_SUCCESS, "%s: %s", bad,
+                msg);
+  return s;
+}
+
+typedef struct { size_t n; double t[64], len[64]; double t_last; size_t frames; } rec;
+
+static int rec_frame(void *ctx, const fib_frame *fr) {
+  rec *r = ctx;
+  if (r->n < 64) {
+    const double *a = fr->r, *b = fr->r + 3;
+    r->t[r->n] = fr->t;
+    r->len[r->n] = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                        (a[2] - b[2]) * (a[2] - b[2]));
+    r->n++;
+  }
+  r->t_last = fr->t;
+  r->frames++;
+  return 0;
+}
+
+static const fib_run_summary *execute(fib_run **run, const fib_scene *s, rec *r,
+                                      volatile sig_atomic_t *flag) {
+  int st = 0;
+  char msg[256];
+  *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(*run != NULL, "%s", msg);
+  fib_run_hooks h = {rec_frame, NULL, r, flag};
+  ck_assert_msg(fib_run_execute(*run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  return fib_run_get_summary(*run);
+}
+
+/* RHS of the run as a plain ODE, to integrate from a state the scene keys
+ * cannot describe (a stretched bond). */
+static int run_rhs(double t, const double *y, double *f, void *ctx) {
+  return fib_run_rhs(ctx, t, y, f) ? FIB_END_NON_FINITE : 0;
+}
+
+/* Oracle: a free-draining dimer stretched to l(0) in quiescent fluid relaxes
+ * along its axis as dl/dt = -2 mu0 k (l - l0), so
+ * l(t) - l0 = (l(0) - l0) exp(-2 mu0 k t), mu0 = 1/3 (physics.md 1, 3). */
+START_TEST(test_dimer_relaxes) {
+  const char *kv[] = {"channel.walls=0", "flow.type=none", "model.rung=free", "fiber.N=2",
+                      "fiber.k=3", "fiber.l0=1.0", "fiber.tilt=0.3", "fiber.azimuth=0.7", NULL};
+  fib_scene *s = scene_of(kv);
+  int st;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_ptr_nonnull(run);
+  size_t dim = fib_run_dim(run);
+  ck_assert_uint_eq(dim, 7); /* 3 N positions + 1 path integral */
+  double y[7];
+  fib_run_initial_state(run, y);
+  for (int p = 0; p < 3; p++) y[3 + p] = y[p] + 1.5 * (y[3 + p] - y[p]); /* l(0) = 1.5 */
+  fib_ode_problem pb = {dim, run_rhs, NULL, 0, NULL, run};
+  fib_ode_opts o;
+  memset(&o, 0, sizeof o);
+  o.stepper = "rk8pd";
+  o.rtol = o.atol = 1e-12;
+  o.t_end = 1.5;
+  o.dt_out = 1.5;
+  fib_ode_result res;
+  ck_assert_int_eq(fib_ode_run(&pb, &o, NULL, y, &res, msg, sizeof msg), FIB_SUCCESS);
+  double l = sqrt((y[3] - y[0]) * (y[3] - y[0]) + (y[4] - y[1]) * (y[4] - y[1]) +
+                  (y[5] - y[2]) * (y[5] - y[2]));
+  double exact = 1.0 + 0.5 * exp(-2.0 * 3.0 * 1.5 / 3.0);
+  fib_ck_rel(l - 1.0, exact - 1.0, 1e-9);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+/* A fiber started at rest length in quiescent fluid stays exactly there, for
+ * every rung (no force, no flow: U = 0). */
+START_TEST(test_rest_stays) {
+  char rk[64];
+  snprintf(rk, sizeof rk, "model.rung=%s", fib_mobility_registry[_i]->name);
+  const char *kv[] = {"channel.walls=0", "flow.type=none", rk, "fiber.N=6", "fiber.tilt=0.4",
+                      "run.t_end=5", "run.dt_out=1", NULL};
+  fib_scene *s = scene_of(kv);
+  fib_run *run;
+  rec r = {0};
+  const fib_run_summary *sum = execute(&run, s, &r, NULL);
+  ck_assert_str_eq(fib_end_word(sum->end), "t-end");
+  ck_assert_uint_eq(r.frames, 6);
+  for (size_t k = 0; k < r.n; k++) ck_assert_double_eq_tol(r.len[k], 1.05, 1e-12);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+/* A long fiber tilted near the wall z = 0 in shear rotates into it: the run
+ * ends as wall-contact with the bead and time in the detail, never a NaN. */
+START_TEST(test_wall_contact) {
+  const char *kv[] = {"channel.walls=1", "flow.type=shear", "flow.shear_rate=0.1", "model.rung=rpy",
+                      "fiber.N=20", "fiber.z0=3", "fiber.tilt=-0.2", "run.t_end=2000",
+                      "run.dt_out=10", NULL};
+  fib_scene *s = scene_of(kv);
+  fib_run *run;
+  rec r = {0};
+  const fib_run_summary *sum = execute(&run, s, &r, NULL);
+  ck_assert_str_eq(fib_end_word(sum->end), "wall-contact");
+  ck_assert_ptr_nonnull(strstr(sum->detail, "fiber 1"));
+  ck_assert_ptr_nonnull(strstr(sum->detail, "z = 0"));
+  ck_assert_double_lt(sum->t_final, 2000.0);
+  ck_assert_double_eq(r.t_last, sum->t_final); /* the final state is a frame */
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+/* Budgets and the interrupt flag end runs with their own words. */
+START_TEST(test_budget_statuses) {
+  const char *kv[] = {"run.max_steps=5", NULL};
+  fib_scene *s = scene_of(kv);
+  fib_run *run;
+  rec r = {0};
+  const fib_run_summary *sum = execute(&run, s, &r, NULL);
+  ck_assert_str_eq(fib_end_word(sum->end), "max-steps");
+  ck_assert_uint_eq(sum->n_steps, 5);
+  fib_run_free(run);
+  volatile sig_atomic_t flag = 1;
+  rec r2 = {0};
+  sum = execute(&run, s, &r2, &flag);
+  ck_assert_str_eq(fib_end_word(sum->end), "interrupted");
+  ck_assert_uint_ge(r2.frames, 1);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+/* Two fibers pushed together end as bead-overlap, naming both. */
+START_TEST(test_bead_overlap) {
+  const char *kv[] = {"channel.walls=0", "flow.type=shear", "flow.shear_rate=1", "model.rung=free",
+                      "fiber.N=3", "fiber.z0=0", "fiber.2.z0=0.6", "fiber.2.x0=-20",
+                      "run.min_center_distance=0.9", "run.t_end=100", "run.dt_out=1", NULL};
+  fib_scene *s = scene_of(kv);
+  fib_run *run;
+  rec r = {0};
+  const fib_run_summary *sum = execute(&run, s, &r, NULL);
+  ck_assert_str_eq(fib_end_word(sum->end), "bead-overlap");
+  ck_assert_ptr_nonnull(strstr(sum->detail, "fiber 2"));
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+static Suite *run_suite(void) {
+  Suite *s = suite_create("run");
+  TCase *tc = tcase_create("core");
+  tcase_set_timeout(tc, 60);
+  tcase_add_test(tc, test_dimer_relaxes);
+  size_t n = 0;
+  while (fib_mobility_registry[n]) n++;
+  tcase_add_loop_test(tc, test_rest_stays, 0, (int)n);
+  tcase_add_test(tc, test_wall_contact);
+  tcase_add_test(tc, test_budget_statuses);
+  tcase_add_test(tc, test_bead_overlap);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+FIB_CHECK_MAIN(run_suite)
