@@ -139,7 +139,7 @@ $(BUILD)/fibflow.pc: Makefile
 	@mkdir -p $(BUILD)
 	printf '%s\n' 'prefix=$(prefix)' 'libdir=$(LIBDIR)' 'includedir=$(INCDIR)' '' \
 	  'Name: fibflow' 'Description: Flexible fibers in Stokes flow between walls' \
-	  'Version: $(VERSION)' 'Requires.private: gsl lapacke openblas hdf5-openmpi' \
+	  'Version: $(VERSION)' 'Requires: gsl hdf5-openmpi' 'Requires.private: lapacke openblas' \
 	  'Libs: -L$${libdir} -lfibflow' 'Libs.private: -lm' 'Cflags: -I$${includedir}' > $@
 
 # The .pc is generated at install time so it records the install PREFIX.

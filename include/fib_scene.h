@@ -97,6 +97,7 @@ int fib_scene_set(fib_scene *s, const char *key, const char *value, char *msg, s
  * model.rung = auto into s->rung_resolved.  On error, bad_key[0..klen) (if not
  * NULL) receives the --set name of the offending key (e.g. "fiber.2.z0"), so a
  * caller can say where it was given, and msg says why.  Statuses: FIB_SUCCESS,
+ * FIB_EKEY (a gap in the fiber numbering: fiber.3.* without fiber.2.*),
  * FIB_ERANGE, FIB_EGEOMETRY, FIB_ENAME, FIB_EREFUSED. */
 int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size_t len);
 

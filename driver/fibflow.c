@@ -1,0 +1,442 @@
+/* fibflow.c -- one simulation of a scene, written to an H5MD file.
+ *
+ *   fibflow [SCENE.ini] [--set section.key=value]... [-o OUT.h5] [--quiet]
+ *   fibflow mobility [SCENE.ini] [--set section.key=value]...
+ *   fibflow --help | --version
+ *
+ * A thin layer over the library (style.md): read and validate the scene
+ * (scene_ini), create the output, run, report.  Exit status: 0 when the run
+ * ended with a recorded status (whichever: t-end, wall-contact, interrupted,
+ * ...), 2 for bad input of any kind -- then one line on stderr and nothing
+ * written --, 1 for an internal failure.  The output is written as OUT.part
+ * and renamed at the end, so an existing OUT survives every failure.
+ *
+ * `fibflow mobility` prints the dense mobility M and the ambient velocities
+ * U_amb of the scene's initial configuration (U = M F + U_amb), in the
+ * plain-text format that print_mobility documents in its header lines.
+ */
+#include <errno.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+#include <gsl/gsl_errno.h>
+#include "fibflow.h"
+#include "scene_ini.h"
+
+#define EXIT_BAD_INPUT 2
+#define EXIT_INTERNAL 1
+#define MOBILITY_BEADS_MAX 1000 /* the dense matrix has 9 B^2 entries */
+
+/* The embedded default scene (physics.md section 10): the defaults, stopped
+ * after three flips so that `fibflow` alone is a short demonstration. */
+static const char default_scene_name[] = "(default scene)";
+static const char default_scene[] =
+    "; fibflow's default scene: the seed's standard run, stopped after 3 flips\n"
+    "[run]\n"
+    "max_flips = 3\n";
+
+typedef struct options {
+  int mobility;           /* the subcommand */
+  const char *scene_file; /* NULL: the default scene */
+  const char **sets;      /* --set arguments, in order */
+  size_t n_sets;
+  const char *out;        /* -o */
+  int quiet, help, version;
+} options;
+
+/* Set by SIGINT/SIGTERM; the run polls it and ends as "interrupted". */
+static volatile sig_atomic_t interrupted = 0;
+static void on_signal(int sig) {
+  (void)sig;
+  interrupted = 1;
+}
+
+static void install_signals(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  /* One-shot: a second Ctrl-C kills at once, for a run that is slow to stop. */
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Every error of the program is one line on stderr; returns code. */
+static int fail(int code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static int fail(int code, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+  return code;
+}
+
+/* Input problems exit 2; out of memory and internal errors exit 1. */
+static int exit_code(int status) {
+  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
+}
+
+/* ---- the command line ------------------------------------------------------ */
+
+static const char usage_line[] =
+    "usage: fibflow [SCENE.ini] [--set section.key=value]... [-o OUT.h5] [--quiet]\n"
+    "       fibflow mobility [SCENE.ini] [--set section.key=value]...\n"
+    "       fibflow --help | --version\n";
+
+/* Parse argv into o; on error print one line and return 2. */
+static int parse_args(int argc, char **argv, options *o) {
+  int i = 1;
+  if (argc > 1 && strcmp(argv[1], "mobility") == 0) {
+    o->mobility = 1;
+    i = 2;
+  }
+  int only_files = 0;
+  for (; i < argc; i++) {
+    const char *a = argv[i];
+    if (!only_files && a[0] == '-' && a[1]) {
+      const char *val = NULL;
+      if (strcmp(a, "--") == 0) {
+        only_files = 1;
+        continue;
+      } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+        o->help = 1;
+      } else if (strcmp(a, "--version") == 0) {
+        o->version = 1;
+      } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
+        o->quiet = 1;
+      } else if (strcmp(a, "--set") == 0 || strncmp(a, "--set=", 6) == 0) {
+        val = a[5] == '=' ? a + 6 : (i + 1 < argc ? argv[++i] : NULL);
+        if (!val) return fail(EXIT_BAD_INPUT, "fibflow: --set needs section.key=value");
+        o->sets[o->n_sets++] = val;
+      } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0 ||
+                 strncmp(a, "--output=", 9) == 0) {
+        val = a[1] == '-' && a[8] == '=' ? a + 9 : (i + 1 < argc ? argv[++i] : NULL);
+        if (!val) return fail(EXIT_BAD_INPUT, "fibflow: %s needs a file name", a);
+        if (o->mobility)
+          return fail(EXIT_BAD_INPUT, "fibflow mobility: %s: not an option here (it prints to stdout)", a);
+        o->out = val;
+      } else {
+        return fail(EXIT_BAD_INPUT, "fibflow: unknown option \"%s\" (see fibflow --help)", a);
+      }
+    } else if (o->scene_file) {
+      return fail(EXIT_BAD_INPUT, "fibflow: %s: a second scene file (one only; the first is %s)", a,
+                  o->scene_file);
+    } else {
+      o->scene_file = a;
+    }
+  }
+  return 0;
+}
+
+/* argv joined by spaces, shell-quoted where needed (so it can be re-run). */
+static char *join_command_line(int argc, char **argv) {
+  size_t n = 1;
+  for (int i = 0; i < argc; i++) n += 4 * strlen(argv[i]) + 3;
+  char *s = malloc(n), *p = s;
+  if (!s) return NULL;
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i];
+    int plain = *a != '\0';
+    for (const char *c = a; *c; c++)
+      if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%", *c))
+        plain = 0;
+    if (i) *p++ = ' ';
+    if (plain) {
+      p += sprintf(p, "%s", a);
+      continue;
+    }
+    *p++ = '\'';
+    for (const char *c = a; *c; c++) {
+      if (*c == '\'') p += sprintf(p, "'\\''");
+      else *p++ = *c;
+    }
+    *p++ = '\'';
+  }
+  *p = '\0';
+  return s;
+}
+
+static void print_help(void) {
+  fputs(usage_line, stdout);
+  fputs("\n"
+        "Simulates flexible bead-spring fibers in Stokes flow between walls and writes\n"
+        "an H5MD file (physics.md section 7).  Without SCENE.ini the embedded default\n"
+        "scene runs: the defaults below with run.max_flips = 3.\n"
+        "\n"
+        "  --set section.key=value  override one scene key (after the file; repeatable)\n"
+        "  -o, --output FILE        output file (overrides output.file)\n"
+        "  -q, --quiet              no progress line, no summary\n"
+        "  -h, --help               this text\n"
+        "      --version            version and git revision\n"
+        "  mobility                 print the dense mobility M and the ambient velocities\n"
+        "                           U_amb of the initial configuration (U = M F + U_amb)\n"
+        "                           as text: '#' header lines, \"bead i x y z\" lines, a\n"
+        "                           \"matrix 3B 3B\" line and 3B rows, \"ambient i Ux Uy Uz\"\n"
+        "                           lines; numbers %.17g\n"
+        "\n"
+        "Exit status: 0 the run ended with a recorded status (t-end, max-flips,\n"
+        "wall-contact, ..., interrupted: see /fibflow status in the file); 2 bad input\n"
+        "(one line on stderr, nothing written); 1 internal failure.  SIGINT or SIGTERM\n"
+        "ends the run as \"interrupted\" and keeps the file; a second one kills at once.\n"
+        "\n"
+        "Scene keys (INI [section] key = value, or --set section.key=value; the\n"
+        "section is what precedes the last dot).  Further fibers: [fiber.2], [fiber.3],\n"
+        "... (fiber.K.key), numbered without gaps; unset keys take the [fiber] values.\n",
+        stdout);
+  const fib_scene_keyinfo *k = fib_scene_keys();
+  printf("  %-24s %-11s %s\n", "key", "default", "meaning [unit]; valid values");
+  for (size_t i = 0; k[i].key; i++) {
+    int unit = k[i].unit[0] && strcmp(k[i].unit, "1") != 0;
+    printf("  %-24s %-11s %s%s%s%s; %s\n", k[i].key, k[i].def, k[i].meaning, unit ? " [" : "",
+           unit ? k[i].unit : "", unit ? "]" : "", k[i].valid);
+  }
+  printf("\nRungs (model.rung; auto picks the far-field rung of the walls):\n");
+  for (size_t i = 0; fib_mobility_registry[i]; i++)
+    printf("  %-12s %s\n", fib_mobility_registry[i]->name, fib_mobility_registry[i]->description);
+  printf("\nFlows (flow.type):\n");
+  for (size_t i = 0; fib_flow_types[i]; i++)
+    printf("  %-12s %s\n", fib_flow_types[i]->name, fib_flow_types[i]->description);
+  printf("\nSteppers (run.stepper, GSL odeiv2):");
+  for (size_t i = 0; fib_ode_stepper_names[i]; i++) printf(" %s", fib_ode_stepper_names[i]);
+  printf("\n");
+}
+
+/* ---- the scene ------------------------------------------------------------- */
+
+/* Read, override and validate; on error print the one line and return 1 or 2. */
+static int load_scene(const options *o, scene_ini **out) {
+  char msg[2048];
+  scene_ini *ini = scene_ini_alloc();
+  if (!ini) return fail(EXIT_INTERNAL, "fibflow: out of memory");
+  int st = o->scene_file ? scene_ini_read_file(ini, o->scene_file, msg, sizeof msg)
+                         : scene_ini_read_text(ini, default_scene_name, default_scene, msg,
+                                               sizeof msg);
+  for (size_t i = 0; !st && i < o->n_sets; i++) st = scene_ini_set_arg(ini, o->sets[i], msg, sizeof msg);
+  if (!st && o->out) st = scene_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg);
+  if (!st) st = scene_ini_validate(ini, msg, sizeof msg);
+  if (st) {
+    scene_ini_free(ini);
+    return fail(exit_code(st), "%s", msg);
+  }
+  *out = ini;
+  return 0;
+}
+
+/* ---- fibflow mobility ------------------------------------------------------ */
+
+static int print_mobility(const options *o, scene_ini *ini) {
+  const fib_scene *s = scene_ini_scene(ini);
+  char msg[1024];
+  size_t B = fib_scene_beads(s), d = 3 * B;
+  if (B > MOBILITY_BEADS_MAX) {
+    return fail(EXIT_BAD_INPUT, "fibflow mobility: %zu beads: at most %d (the matrix has 9 B^2 entries)", B, MOBILITY_BEADS_MAX);
+  }
+  int st;
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  if (!run) return fail(exit_code(st), "fibflow: %s", msg);
+  const fib_mobility *m = fib_run_mobility(run);
+  double *r = malloc(d * sizeof *r), *M = malloc(d * d * sizeof *M), *U = malloc(d * sizeof *U);
+  int code = 0;
+  if (!r || !M || !U) {
+    code = fail(EXIT_INTERNAL, "fibflow: out of memory");
+    goto done;
+  }
+  fib_scene_initial_positions(s, r);
+  if ((st = fib_mobility_assemble(m, r, M)) || (st = fib_mobility_ambient(m, r, U))) {
+    code = fail(EXIT_INTERNAL, "fibflow mobility: the rung failed: %s", fib_strerror(st));
+    goto done;
+  }
+  printf("# fibflow mobility: U = M F + U_amb at the initial configuration\n");
+  printf("# scene: %s\n", o->scene_file ? o->scene_file : default_scene_name);
+  printf("# rung: %s; beads: %zu; fibers: %zu; walls: %ld; h: %.17g\n", m->type->name, B,
+         s->n_fibers, s->walls, s->h);
+  printf("# flow: %s (vm %.17g, shear_rate %.17g)\n", s->flow_type, s->vm, s->shear_rate);
+  printf("# units: lengths d, velocities v_m, forces f0 = pi eta d v_m; mu0 = 1/(6 pi eta a) = 1/3\n");
+  printf("# format: B lines \"bead i x y z\" (i = 1..B, the fibers in order); a line\n"
+         "#   \"matrix 3B 3B\", then 3B rows of 3B numbers: row 3(i-1)+c, column 3(j-1)+e\n"
+         "#   holds dU_(i,c)/dF_(j,e) (c, e = x, y, z as 0, 1, 2); B lines\n"
+         "#   \"ambient i Ux Uy Uz\" (v0, Faxen and the rung's stresslet terms)\n");
+  for (size_t i = 0; i < B; i++)
+    printf("bead %zu %.17g %.17g %.17g\n", i + 1, r[3 * i], r[3 * i + 1], r[3 * i + 2]);
+  printf("matrix %zu %zu\n", d, d);
+  for (size_t i = 0; i < d; i++)
+    for (size_t j = 0; j < d; j++) printf("%.17g%c", M[i * d + j], j + 1 < d ? ' ' : '\n');
+  for (size_t i = 0; i < B; i++)
+    printf("ambient %zu %.17g %.17g %.17g\n", i + 1, U[3 * i], U[3 * i + 1], U[3 * i + 2]);
+  if (fflush(stdout) || ferror(stdout))
+    code = fail(EXIT_INTERNAL, "fibflow mobility: cannot write the output: %s", strerror(errno));
+done:
+  free(r);
+  free(M);
+  free(U);
+  fib_run_free(run);
+  return code;
+}
+
+/* ---- the run ------------------------------------------------------------- */
+
+typedef struct driver {
+  fib_h5 *w;
+  int quiet, tty;
+  double t_start, t_last_print;
+  int printed;             /* a progress line is on the terminal */
+  size_t n_frames;
+  double z_first, z_last;  /* z_mid of fiber 1 at the first and last frame */
+} driver;
+
+/* The frame hook: note z_mid of fiber 1 for the summary, then write. */
+static int on_frame(void *ctx, const fib_frame *fr) {
+  driver *d = ctx;
+  double z = fr->obs[FIB_OBS_Z_MID * fr->n_fibers];
+  if (d->n_frames++ == 0) d->z_first = z;
+  d->z_last = z;
+  return fib_h5_frame(d->w, fr);
+}
+
+static void format_duration(double s, char *buf, size_t len) {
+  if (!(s >= 0) || s > 1e8) snprintf(buf, len, "?");
+  else if (s < 60) snprintf(buf, len, "%.0fs", s);
+  else if (s < 3600) snprintf(buf, len, "%dm%02ds", (int)(s / 60), (int)s % 60);
+  else snprintf(buf, len, "%dh%02dm", (int)(s / 3600), (int)(s / 60) % 60);
+}
+
+/* Progress after the first 2 s: rewritten in place at most twice a second on
+ * a terminal, else one line every 10 s (a log file stays readable). */
+static void on_progress(void *ctx, double t, double t_end, unsigned long steps, size_t flips) {
+  driver *d = ctx;
+  if (d->quiet) return;
+  double now = now_s(), el = now - d->t_start;
+  if (el < 2 || now - d->t_last_print < (d->tty ? 0.5 : 10)) return;
+  d->t_last_print = now;
+  char eta[32];
+  format_duration(t > 0 ? el * (t_end - t) / t : -1, eta, sizeof eta);
+  char line[160];
+  snprintf(line, sizeof line, "t = %.6g / %.6g  steps %lu  flips %zu  ETA %s", t, t_end, steps,
+           flips, eta);
+  if (d->tty) {
+    fprintf(stderr, "\r%-72s", line);
+    d->printed = 1;
+  } else {
+    fprintf(stderr, "fibflow: %s\n", line);
+  }
+}
+
+/* Up to `max` numbers of a list, "a, b, c, ..." */
+static void list_times(const double *x, size_t n, char *buf, size_t len) {
+  size_t used = 0, max = 6;
+  buf[0] = '\0';
+  for (size_t i = 0; i < n && i < max && used < len; i++) {
+    int k = snprintf(buf + used, len - used, "%s%.6g", i ? ", " : "", x[i]);
+    if (k < 0) return;
+    used += (size_t)k;
+  }
+  if (n > max && used < len) snprintf(buf + used, len - used, ", ... (%zu)", n);
+}
+
+static void print_summary(const driver *d, const fib_run_summary *sum, const char *path) {
+  fprintf(stderr, "fibflow: %s at t = %.6g: %s\n", fib_end_word(sum->end), sum->t_final,
+          sum->detail[0] ? sum->detail : "-");
+  for (size_t f = 0; f < sum->n_fibers && f < 10; f++) {
+    const fib_fiber_result *fr = &sum->fiber[f];
+    char flips[160], tau[160];
+    list_times(fr->flips, fr->n_flips, flips, sizeof flips);
+    list_times(fr->tau, fr->n_flips > 1 ? fr->n_flips - 1 : 0, tau, sizeof tau);
+    fprintf(stderr, "fibflow: fiber %zu: %zu flips%s%s%s%s\n", f + 1, fr->n_flips,
+            fr->n_flips ? " at t = " : "", flips, fr->n_flips > 1 ? "; tau = " : "",
+            fr->n_flips > 1 ? tau : "");
+  }
+  if (sum->n_fibers > 10) fprintf(stderr, "fibflow: (%zu more fibers)\n", sum->n_fibers - 10);
+  if (d->n_frames)
+    fprintf(stderr, "fibflow: dz_mid = %+.6g (fiber 1, last frame minus first)\n",
+            d->z_last - d->z_first);
+  fprintf(stderr, "fibflow: %lu steps, %lu RHS calls, %lu Jacobians, CPU %.3g s, wall %.3g s\n",
+          sum->n_steps, sum->n_rhs, sum->n_jac, sum->cpu_s, sum->wall_s);
+  fprintf(stderr, "fibflow: wrote %s\n", path);
+}
+
+static int run_scene(const options *o, scene_ini *ini, const char *command_line) {
+  const fib_scene *s = scene_ini_scene(ini);
+  char msg[1024], why[1024];
+  int st;
+  /* Allocate the run before anything is created: a scene the run cannot
+   * take is still bad input with nothing written. */
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  if (!run) return fail(exit_code(st), "fibflow: %s", msg);
+
+  /* From here a signal ends the run properly instead of killing the process. */
+  install_signals();
+  fib_provenance prov = {command_line, scene_ini_text(ini)};
+  fib_h5 *w = fib_h5_create(s->output_file, s, &prov, &st, why, sizeof why);
+  if (!w) {
+    fib_run_free(run);
+    scene_ini_report(ini, "output.file", st, why, msg, sizeof msg);
+    return fail(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
+  }
+  driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
+  d.t_last_print = d.t_start;
+  fib_run_hooks hooks = {on_frame, on_progress, &d, &interrupted};
+  int rst = fib_run_execute(run, &hooks, msg, sizeof msg);
+  if (d.printed) fputc('\n', stderr);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  /* Finish and rename whatever happened, so a failed run keeps its frames. */
+  char fmsg[1024] = "", cmsg[1024] = "";
+  int fst = fib_h5_finish(w, sum, fmsg, sizeof fmsg);
+  int cst = fib_h5_close(w, cmsg, sizeof cmsg);
+  int code = 0;
+  if (rst) code = fail(EXIT_INTERNAL, "fibflow: the run failed: %s", msg[0] ? msg : fib_strerror(rst));
+  else if (fst) code = fail(EXIT_INTERNAL, "fibflow: %s", fmsg);
+  else if (cst) code = fail(EXIT_INTERNAL, "fibflow: %s", cmsg);
+  if (!o->quiet && !cst) print_summary(&d, sum, s->output_file);
+  fib_run_free(run);
+  return code;
+}
+
+int main(int argc, char **argv) {
+  /* GSL's default handler aborts (ecosystem.md 1.6): every status is checked. */
+  gsl_set_error_handler_off();
+  options o;
+  memset(&o, 0, sizeof o);
+  o.sets = malloc((size_t)(argc > 0 ? argc : 1) * sizeof *o.sets);
+  if (!o.sets) return fail(EXIT_INTERNAL, "fibflow: out of memory");
+  int code = parse_args(argc, argv, &o);
+  if (code) {
+    free(o.sets);
+    return code;
+  }
+  if (o.help || o.version) {
+    if (o.help) print_help();
+    else printf("fibflow %s (library %s, git %s)\n", FIB_VERSION, fib_version(), fib_git_revision());
+    free(o.sets);
+    return fflush(stdout) ? EXIT_INTERNAL : 0;
+  }
+  scene_ini *ini = NULL;
+  code = load_scene(&o, &ini);
+  if (!code) {
+    if (o.mobility) {
+      code = print_mobility(&o, ini);
+    } else {
+      char *cl = join_command_line(argc, argv);
+      code = cl ? run_scene(&o, ini, cl) : fail(EXIT_INTERNAL, "fibflow: out of memory");
+      free(cl);
+    }
+  }
+  scene_ini_free(ini);
+  free(o.sets);
+  return code;
+}
