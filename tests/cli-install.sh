@@ -10,7 +10,7 @@ ok() { pass=$((pass + 1)); }
 ko() { fail=$((fail + 1)); echo "cli-install: FAIL: $1"; }
 cd "$here" || exit 1
 stage="$tmp/stage"
-if make -s --no-print-directory install DESTDIR="$stage" PREFIX=/opt/fib BUILD="${BUILD:-build/release}" >"$tmp/log" 2>&1; then ok; else ko "make install"; cat "$tmp/log"; fi
+if make -s --no-print-directory install DESTDIR="$stage" PREFIX=/opt/fib SANITIZE="${SANITIZE:-0}" >"$tmp/log" 2>&1; then ok; else ko "make install"; cat "$tmp/log"; fi
 for f in lib/libfibflow.a lib/libfibflow.so lib/libfibflow.so.0 lib/pkgconfig/fibflow.pc include/fibflow.h bin/fibflow; do
   if [ -e "$stage/opt/fib/$f" ]; then ok; else ko "missing $f"; fi
 done
@@ -20,13 +20,15 @@ export PKG_CONFIG_PATH="$stage/opt/fib/lib/pkgconfig"
 
 cflags=$(pkg-config --cflags fibflow | sed "s#-I/opt/fib/include#-I$stage/opt/fib/include#")
 libdir="$stage/opt/fib/lib"
-if ${CC:-cc} -std=c99 $cflags tests/install_example.c -o "$tmp/ex_shared" -L"$libdir" -lfibflow \
+# A sanitized library needs the sanitizer runtimes at link time.
+[ "${SANITIZE:-0}" = 1 ] && san="-fsanitize=address,undefined" || san=""
+if ${CC:-cc} -std=c99 $san $cflags tests/install_example.c -o "$tmp/ex_shared" -L"$libdir" -lfibflow \
      $(pkg-config --libs gsl hdf5-openmpi) -lm 2>"$tmp/cc1" &&
    LD_LIBRARY_PATH="$libdir" "$tmp/ex_shared" >/dev/null; then ok; else ko "shared build/run"; cat "$tmp/cc1"; fi
-if ${CC:-cc} -std=c99 $cflags tests/install_example.c -o "$tmp/ex_static" "$libdir/libfibflow.a" \
+if ${CC:-cc} -std=c99 $san $cflags tests/install_example.c -o "$tmp/ex_static" "$libdir/libfibflow.a" \
      $(pkg-config --libs gsl hdf5-openmpi lapacke openblas) -lm 2>"$tmp/cc2" &&
    "$tmp/ex_static" >/dev/null; then ok; else ko "static build/run"; cat "$tmp/cc2"; fi
-make -s --no-print-directory uninstall DESTDIR="$stage" PREFIX=/opt/fib >/dev/null 2>&1
+make -s --no-print-directory uninstall DESTDIR="$stage" PREFIX=/opt/fib SANITIZE="${SANITIZE:-0}" >/dev/null 2>&1
 left=$(find "$stage" -type f | wc -l)
 if [ "$left" -eq 0 ]; then ok; else ko "uninstall left $left files"; fi
 echo "cli-install: $pass passed, $fail failed"
