@@ -2,8 +2,11 @@
  *
  * Data flow: scene -> fibers + flow + rung -> ODE right-hand side -> stepper
  * (fib_ode) -> diagnostics (fib_diag) -> output sink (e.g. fib_h5).  The state
- * vector is y = (r[3B], q[n_fibers]): all bead positions and, per fiber, the
- * integral q_f = int v0_x(z_M,f) dt used by the lag_path diagnostic.
+ * vector is y = (r, q[n_fibers]): the bead positions and, per fiber, the
+ * integral q_f = int v0_x(z_M,f) dt used by the lag_path diagnostic.  The
+ * positions are r[3B] interleaved (x, y, z), or, for a planar scene with
+ * model.planar = auto (fib_scene_is_planar), r[2B] interleaved (x, z): the
+ * y = 0 plane is invariant (y -> -y symmetry) so y and U_y are not integrated.
  */
 #ifndef FIB_RUN_H
 #define FIB_RUN_H
@@ -74,10 +77,18 @@ size_t fib_run_dim(const fib_run *run);
 /* Initial state y0[fib_run_dim] (positions from the scene, q = 0). */
 void fib_run_initial_state(const fib_run *run, double *y);
 
+/* 1 when the run integrates the planar (x, z) state. */
+int fib_run_planar(const fib_run *run);
+
+/* Full bead positions r[3B] (overwritten) of a state y[fib_run_dim]. */
+void fib_run_positions(const fib_run *run, const double *y, double *r);
+
 /* Right-hand side dy/dt at state y (no allocation); returns 0 or FIB_ENONFINITE. */
 int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt);
 
-/* Elastic forces F[3B] of all fibers at positions r[3B] (overwritten). */
+/* Non-hydrodynamic forces F[3B] at full positions r[3B] (overwritten): the
+ * elastic forces of every fiber plus, when channel.repulsion > 0, the soft
+ * bead-wall repulsion F_z = eps (1 - g/delta)^2 for surface gaps g < delta. */
 int fib_run_forces(const fib_run *run, const double *r, double *F);
 
 /* Integrate the scene from t = 0.  Returns FIB_SUCCESS when the run ended

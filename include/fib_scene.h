@@ -35,6 +35,8 @@ typedef struct fib_scene {
   fib_fiber_spec *fiber;  /* [n_fibers], owned by the scene */
   double h;               /* channel.h, d */
   long walls;             /* channel.walls: 0, 1 (z = 0) or 2 (z = 0 and z = h) */
+  double repulsion;       /* channel.repulsion: bead-wall repulsion strength, f0 (0: off) */
+  double repulsion_range; /* channel.repulsion_range: gap below which it acts, d */
   char flow_type[FIB_WORD_MAX];   /* flow.type */
   double vm, shear_rate;          /* flow.vm, flow.shear_rate */
   char rung[FIB_WORD_MAX];        /* model.rung as given ("auto" or a name) */
@@ -111,6 +113,11 @@ int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v);
 
 /* The key table: NULL-terminated (key == NULL) array, static storage. */
 const fib_scene_keyinfo *fib_scene_keys(void);
+
+/* 1 when every initial bead lies in the plane y = 0 (every fiber has y0 = 0 and
+ * azimuth = 0): with flows along x and walls normal to z the motion then stays
+ * in that plane (y -> -y symmetry). */
+int fib_scene_is_planar(const fib_scene *s);
 
 /* Total beads of all fibers, and the first global bead index of fiber f. */
 size_t fib_scene_beads(const fib_scene *s);

@@ -8,4 +8,11 @@
  * by Faxen's first law (Faxen 1922; hydro-reference.md section 6), overwritten. */
 void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U);
 
+/* The unbounded RPY rung's parts, reused by the rungs built on it
+ * (lib/mobility_rpy.c): U = M^RPY F (overwritten); the dense M^RPY
+ * (overwritten); U += the bead-stresslet pair terms for the strains E[9n]. */
+int fib_rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U);
+int fib_rpy_assemble(const fib_mobility *m, const double *r, double *M);
+void fib_rpy_stresslet_pairs(const fib_mobility *m, const double *r, const double *E, double *U);
+
 #endif

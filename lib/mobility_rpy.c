@@ -27,7 +27,7 @@ static double pair_geometry(const double *ri, const double *rj, double n[3]) {
   return r;
 }
 
-static int rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
+int fib_rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
   double mu = mu0(m), a = m->a;
   size_t n = m->n;
   for (size_t i = 0; i < 3 * n; i++) U[i] = mu * F[i];
@@ -55,11 +55,16 @@ static int rpy_apply(const fib_mobility *m, const double *r, const double *F, do
 static size_t rpy_work_size(size_t n) { return 9 * n * sizeof(double); }
 
 static int rpy_ambient(const fib_mobility *m, const double *r, double *U) {
-  size_t n = m->n;
   double *E = m->work;
   fib_mobility_faxen(m, r, U);
   if (m->flow.type == &fib_flow_none) return FIB_SUCCESS; /* no strain anywhere */
-  for (size_t i = 0; i < n; i++) fib_flow_strain(&m->flow, r + 3 * i, E + 9 * i);
+  for (size_t i = 0; i < m->n; i++) fib_flow_strain(&m->flow, r + 3 * i, E + 9 * i);
+  fib_rpy_stresslet_pairs(m, r, E, U);
+  return FIB_SUCCESS;
+}
+
+void fib_rpy_stresslet_pairs(const fib_mobility *m, const double *r, const double *E, double *U) {
+  size_t n = m->n;
   for (size_t i = 0; i < n; i++) {
     for (size_t j = i + 1; j < n; j++) {
       double e[3], al, be, dUi[3], dUj[3];
@@ -73,10 +78,9 @@ static int rpy_ambient(const fib_mobility *m, const double *r, double *U) {
       }
     }
   }
-  return FIB_SUCCESS;
 }
 
-static int rpy_assemble(const fib_mobility *m, const double *r, double *M) {
+int fib_rpy_assemble(const fib_mobility *m, const double *r, double *M) {
   size_t n = m->n, d = 3 * n;
   double mu = mu0(m);
   for (size_t i = 0; i < n; i++) {
@@ -108,7 +112,7 @@ const fib_mobility_type fib_mobility_rpy = {
     .caps = FIB_MOB_PAIR | FIB_MOB_STRESSLET | FIB_MOB_DENSE,
     .work_size = rpy_work_size,
     .accepts = NULL,
-    .apply = rpy_apply,
+    .apply = fib_rpy_apply,
     .ambient = rpy_ambient,
-    .assemble = rpy_assemble,
+    .assemble = fib_rpy_assemble,
 };

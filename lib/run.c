@@ -16,6 +16,10 @@ typedef struct lsq { double n, sx, sy, sxx, sxy, x0; } lsq;
 struct fib_run {
   fib_scene *scene;
   size_t B, nf, dim;
+  int planar;       /* state holds (x, z) per bead only (physics.md: model only what the scene needs) */
+  size_t nq;        /* offset of the path integrals in the state: 2B or 3B */
+  double *r3, *u3;  /* [3B] full positions and velocities for the RHS of a planar state */
+  double *r3h;      /* [3B] full positions for the hooks (never used by the RHS) */
   fib_fiber *fib;   /* [nf] elastic parameters */
   size_t *first;    /* [nf] first global bead */
   fib_flow flow;
@@ -54,6 +58,9 @@ void fib_run_free(fib_run *run) {
   free(run->fib);
   free(run->first);
   free(run->F);
+  free(run->r3);
+  free(run->u3);
+  free(run->r3h);
   free(run->obs);
   free(run->obs_ev);
   free(run->xM0);
@@ -71,7 +78,9 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   s = run->scene;
   run->nf = s->n_fibers;
   run->B = fib_scene_beads(s);
-  run->dim = 3 * run->B + run->nf;
+  run->planar = fib_scene_is_planar(s) && strcmp(s->planar, "auto") == 0;
+  run->nq = (run->planar ? 2 : 3) * run->B;
+  run->dim = run->nq + run->nf;
   const fib_mobility_type *T = fib_mobility_lookup(s->rung_resolved);
   if (!T) {
     st = fib_error_raise(FIB_ENAME, msg, len, "model.rung = %s: not a registered rung (was the scene validated?)",
@@ -89,6 +98,9 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->fib = calloc(run->nf, sizeof *run->fib);
   run->first = calloc(run->nf, sizeof *run->first);
   run->F = calloc(3 * run->B, sizeof *run->F);
+  run->r3 = calloc(3 * run->B, sizeof *run->r3);
+  run->u3 = calloc(3 * run->B, sizeof *run->u3);
+  run->r3h = calloc(3 * run->B, sizeof *run->r3h);
   run->obs = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs);
   run->obs_ev = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs_ev);
   run->xM0 = calloc(run->nf, sizeof *run->xM0);
@@ -96,7 +108,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->cap = calloc(run->nf, sizeof *run->cap);
   run->lag = calloc(run->nf, sizeof *run->lag);
   run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
-  if (!run->fib || !run->first || !run->F || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
+  if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
       !run->cap || !run->lag || !run->mob)
     goto fail;
   for (size_t f = 0; f < run->nf; f++) {
@@ -116,9 +128,33 @@ fail_quiet:
   return NULL;
 }
 
+int fib_run_planar(const fib_run *run) { return run->planar; }
+
+/* Full positions of a state: y itself, or (x, 0, z) unpacked into buf. */
+static const double *positions(const fib_run *run, const double *y, double *buf) {
+  if (!run->planar) return y;
+  for (size_t b = 0; b < run->B; b++) {
+    buf[3 * b] = y[2 * b];
+    buf[3 * b + 1] = 0.0;
+    buf[3 * b + 2] = y[2 * b + 1];
+  }
+  return buf;
+}
+
 void fib_run_initial_state(const fib_run *run, double *y) {
-  fib_scene_initial_positions(run->scene, y);
-  for (size_t f = 0; f < run->nf; f++) y[3 * run->B + f] = 0.0;
+  fib_scene_initial_positions(run->scene, run->r3h);
+  if (run->planar)
+    for (size_t b = 0; b < run->B; b++) {
+      y[2 * b] = run->r3h[3 * b];
+      y[2 * b + 1] = run->r3h[3 * b + 2];
+    }
+  else
+    memcpy(y, run->r3h, 3 * run->B * sizeof *y);
+  for (size_t f = 0; f < run->nf; f++) y[run->nq + f] = 0.0;
+}
+
+void fib_run_positions(const fib_run *run, const double *y, double *r) {
+  memcpy(r, positions(run, y, run->r3h), 3 * run->B * sizeof *r);
 }
 
 int fib_run_forces(const fib_run *run, const double *r, double *F) {
@@ -127,6 +163,20 @@ int fib_run_forces(const fib_run *run, const double *r, double *F) {
     int st = fib_fiber_forces(&run->fib[f], r + o, F + o);
     if (st) return st;
   }
+  const fib_scene *s = run->scene;
+  double eps = s->repulsion, del = s->repulsion_range, a = FIB_BEAD_RADIUS;
+  if (eps > 0.0 && s->walls > 0)
+    for (size_t b = 0; b < run->B; b++) {
+      /* Soft bead-wall repulsion F_z = eps (1 - g/delta)^2 for surface gap
+       * g < delta (energy eps delta/3 (1 - g/delta)^3): continuous with its
+       * derivative at g = delta, finite at contact. */
+      double g = r[3 * b + 2] - a;
+      if (g < del) F[3 * b + 2] += eps * (1.0 - g / del) * (1.0 - g / del);
+      if (s->walls == 2) {
+        g = s->h - a - r[3 * b + 2];
+        if (g < del) F[3 * b + 2] -= eps * (1.0 - g / del) * (1.0 - g / del);
+      }
+    }
   return FIB_SUCCESS;
 }
 
@@ -142,16 +192,24 @@ static void centroid(const fib_run *run, size_t f, const double *r, double c[3])
 
 int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt) {
   (void)t; /* the ambient flows are steady */
-  int st = fib_run_forces(run, y, run->F);
+  const double *r = positions(run, y, run->r3);
+  double *U = run->planar ? run->u3 : dydt;
+  int st = fib_run_forces(run, r, run->F);
   if (st) return st;
-  st = fib_mobility_velocity(run->mob, y, run->F, dydt);
+  st = fib_mobility_velocity(run->mob, r, run->F, U);
   if (st) return st;
+  /* In a planar scene U_y = 0 by the y -> -y symmetry: keep (U_x, U_z). */
+  if (run->planar)
+    for (size_t b = 0; b < run->B; b++) {
+      dydt[2 * b] = U[3 * b];
+      dydt[2 * b + 1] = U[3 * b + 2];
+    }
   /* q_f' = v0_x(z_M,f): the path integral behind lag_path (physics.md 6). */
   for (size_t f = 0; f < run->nf; f++) {
     double c[3], v[3];
-    centroid(run, f, y, c);
+    centroid(run, f, r, c);
     fib_flow_eval(&run->flow, c, v, NULL, NULL);
-    dydt[3 * run->B + f] = v[0];
+    dydt[run->nq + f] = v[0];
   }
   return FIB_SUCCESS;
 }
@@ -166,7 +224,8 @@ static int ode_rhs(double t, const double *y, double *f, void *ctx) {
 static void ode_events(double t, const double *y, double *g, void *ctx) {
   (void)t;
   fib_run *run = ctx;
-  for (size_t f = 0; f < run->nf; f++) g[f] = fib_diag_dx(run->scene, f, y);
+  const double *r = positions(run, y, run->r3h);
+  for (size_t f = 0; f < run->nf; f++) g[f] = fib_diag_dx(run->scene, f, r);
 }
 
 /* Global bead b -> (fiber, bead within fiber), both 1-based, for messages. */
@@ -177,8 +236,9 @@ static void bead_name(const fib_run *run, size_t b, size_t *f1, size_t *i1) {
   *i1 = b - run->first[f] + 1;
 }
 
-static int on_step(double t, const double *y, void *ctx, char *det, size_t len) {
+static int on_step(double t, const double *ys, void *ctx, char *det, size_t len) {
   fib_run *run = ctx;
+  const double *y = positions(run, ys, run->r3h);
   const fib_scene *s = run->scene;
   run->steps++;
   for (size_t b = 0; b < run->B && s->walls > 0; b++) {
@@ -215,10 +275,11 @@ static int on_step(double t, const double *y, void *ctx, char *det, size_t len) 
   return 0;
 }
 
-static int on_output(double t, const double *y, void *ctx) {
+static int on_output(double t, const double *ys, void *ctx) {
   fib_run *run = ctx;
   size_t nf = run->nf;
-  fib_diag_eval(run->scene, &run->flow, t, y, y + 3 * run->B, run->xM0, run->obs);
+  const double *y = positions(run, ys, run->r3h);
+  fib_diag_eval(run->scene, &run->flow, t, y, ys + run->nq, run->xM0, run->obs);
   /* lag_rate: least-squares slope of lag(t) after the first flip. */
   for (size_t f = 0; f < nf; f++) {
     if (run->fr[f].n_flips == 0) continue;
@@ -256,7 +317,8 @@ static int on_event(size_t k, int dir, double t, const double *y, void *ctx) {
     if (!a || !b) return FIB_END_SOLVER_FAILURE;
     run->cap[k] = cap;
   }
-  fib_diag_eval(run->scene, &run->flow, t, y, y + 3 * run->B, run->xM0, run->obs_ev);
+  fib_diag_eval(run->scene, &run->flow, t, positions(run, y, run->r3h), y + run->nq, run->xM0,
+                run->obs_ev);
   r->flips[r->n_flips] = t;
   r->z_mid_flip[r->n_flips] = run->obs_ev[FIB_OBS_Z_MID * run->nf + k];
   r->n_flips++;
@@ -296,9 +358,10 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
   double *y = malloc(run->dim * sizeof *y);
   if (!y) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the state");
   fib_run_initial_state(run, y);
+  const double *r0 = positions(run, y, run->r3h);
   for (size_t f = 0; f < run->nf; f++) {
     double c[3];
-    centroid(run, f, y, c);
+    centroid(run, f, r0, c);
     run->xM0[f] = c[0];
   }
   run->hooks = hooks;

@@ -93,6 +93,10 @@ static const word_set PLANAR = {"planar mode", planar_known, planar_at};
     "channel width; walls at z = 0 and z = h")                                            \
   S("channel", "walls", FIB_VALUE_INT, walls, R_GE | R_LE, 0, 2, NULL, "2",               \
     "0, 1 or 2", "1", "0: none; 1: z = 0; 2: z = 0 and z = h")                            \
+  S("channel", "repulsion", FIB_VALUE_REAL, repulsion, R_GE, 0, 0, NULL, "0", ">= 0",     \
+    "f0", "bead-wall repulsion strength eps (0: off), see README")                       \
+  S("channel", "repulsion_range", FIB_VALUE_REAL, repulsion_range, R_GT, 0, 0, NULL,      \
+    "0.5", "> 0", "d", "gap below which the repulsion acts")                              \
   S("flow", "type", FIB_VALUE_WORD, flow_type, 0, 0, 0, &FLOWS, "poiseuille",             \
     "poiseuille, shear or none", "", "ambient flow (poiseuille needs walls = 2 or 0)")    \
   S("flow", "vm", FIB_VALUE_REAL, vm, 0, 0, 0, NULL, "1", "finite", "v_m",                \
@@ -114,7 +118,7 @@ static const word_set PLANAR = {"planar mode", planar_known, planar_at};
   S("run", "atol", FIB_VALUE_REAL, atol, R_GT | R_LT, 0, 1, NULL, "1e-9", "in (0, 1)",    \
     "d", "absolute tolerance")                                                            \
   S("run", "max_flips", FIB_VALUE_INT, max_flips, R_GE, 0, 0, NULL, "0", ">= 0", "1",     \
-    "stop after that many flips of fiber 1 (0: no limit)")                                \
+    "stop when every fiber has flipped that often (0: no limit)")                                \
   S("run", "max_steps", FIB_VALUE_INT, max_steps, R_GE, 0, 0, NULL, "10000000", ">= 0",   \
     "1", "step budget (0: none)")                                                         \
   S("run", "max_wall_s", FIB_VALUE_REAL, max_wall_s, R_GE, 0, 0, NULL, "0", ">= 0", "s",  \
@@ -716,4 +720,10 @@ int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v) {
     break;
   }
   return FIB_SUCCESS;
+}
+
+int fib_scene_is_planar(const fib_scene *s) {
+  for (size_t f = 0; f < s->n_fibers; f++)
+    if (s->fiber[f].y0 != 0.0 || s->fiber[f].azimuth != 0.0) return 0;
+  return 1;
 }

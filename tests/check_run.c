@@ -163,6 +163,69 @@ START_TEST(test_bead_overlap) {
 }
 END_TEST
 
+/* Model only what the scene needs: a planar scene integrates (x, z) per bead,
+ * a non-planar one (x, y, z); model.planar = off forces 3D. */
+START_TEST(test_planar_dimension) {
+  const char *kv_p[] = {"fiber.N=7", NULL};
+  const char *kv_off[] = {"fiber.N=7", "model.planar=off", NULL};
+  const char *kv_3d[] = {"fiber.N=7", "fiber.azimuth=0.1", NULL};
+  const char *const *cases[] = {kv_p, kv_off, kv_3d};
+  const size_t dims[] = {2 * 7 + 1, 3 * 7 + 1, 3 * 7 + 1};
+  for (int c = 0; c < 3; c++) {
+    fib_scene *s = scene_of(cases[c]);
+    int st;
+    char msg[256];
+    fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+    ck_assert_ptr_nonnull(run);
+    ck_assert_uint_eq(fib_run_dim(run), dims[c]);
+    ck_assert_int_eq(fib_run_planar(run), c == 0);
+    /* The packed state unpacks to the scene's initial positions. */
+    double y[32], r[21], r0[21];
+    fib_run_initial_state(run, y);
+    fib_run_positions(run, y, r);
+    fib_scene_initial_positions(s, r0);
+    for (int i = 0; i < 21; i++) ck_assert_double_eq(r[i], r0[i]);
+    fib_run_free(run);
+    fib_scene_free(s);
+  }
+}
+END_TEST
+
+/* Oracle: the bead-wall repulsion is minus the derivative of its energy
+ * E = eps delta/3 (1 - g/delta)^3 (g = surface gap < delta), checked by
+ * central differences, and vanishes beyond delta. */
+START_TEST(test_wall_repulsion_force) {
+  const char *kv[] = {"fiber.N=2", "channel.h=10", "fiber.z0=5", "channel.repulsion=3",
+                      "channel.repulsion_range=0.4", "fiber.A=0", NULL};
+  fib_scene *s = scene_of(kv);
+  int st;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_ptr_nonnull(run);
+  const double a = FIB_BEAD_RADIUS, eps = 3, del = 0.4, h = 10;
+  const double zs[] = {0.55, 0.7, 0.89, 0.95, 9.3, 9.45, 5.0};
+  for (size_t k = 0; k < sizeof zs / sizeof zs[0]; k++) {
+    /* Bond at rest length so only the wall force remains on bead 1. */
+    double r[6] = {0, 0, zs[k], 1.05, 0, zs[k]}, F[6];
+    ck_assert_int_eq(fib_run_forces(run, r, F), FIB_SUCCESS);
+    double E[2], dz = 1e-6;
+    for (int sgn = 0; sgn < 2; sgn++) {
+      double z = zs[k] + (sgn ? dz : -dz), e = 0;
+      double g1 = z - a, g2 = h - a - z;
+      if (g1 < del) e += eps * del / 3 * pow(1 - g1 / del, 3);
+      if (g2 < del) e += eps * del / 3 * pow(1 - g2 / del, 3);
+      E[sgn] = e;
+    }
+    double fd = -(E[1] - E[0]) / (2 * dz);
+    ck_assert_msg(fabs(F[2] - fd) < 1e-7 * fmax(1.0, fabs(fd)), "z = %g: F_z = %.12g, -dE/dz = %.12g",
+                  zs[k], F[2], fd);
+    ck_assert_double_eq_tol(F[0], 0.0, 1e-12);
+  }
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
 static Suite *run_suite(void) {
   Suite *s = suite_create("run");
   TCase *tc = tcase_create("core");
@@ -174,6 +237,8 @@ static Suite *run_suite(void) {
   tcase_add_test(tc, test_wall_contact);
   tcase_add_test(tc, test_budget_statuses);
   tcase_add_test(tc, test_bead_overlap);
+  tcase_add_test(tc, test_planar_dimension);
+  tcase_add_test(tc, test_wall_repulsion_force);
   suite_add_tcase(s, tc);
   return s;
 }
