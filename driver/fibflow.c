@@ -407,9 +407,16 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   return code;
 }
 
+/* OpenBLAS (which also serves GSL's cblas calls once loaded) starts one thread
+ * per core; for the small dense matrices of one fiber the extra threads only
+ * spin (measured: 40 % more CPU for the same wall time on the default scene).
+ * One thread unless the user asked otherwise. */
+extern void openblas_set_num_threads(int n);
+
 int main(int argc, char **argv) {
   /* GSL's default handler aborts (ecosystem.md 1.6): every status is checked. */
   gsl_set_error_handler_off();
+  if (!getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(1);
   options o;
   memset(&o, 0, sizeof o);
   o.sets = malloc((size_t)(argc > 0 ? argc : 1) * sizeof *o.sets);

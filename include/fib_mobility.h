@@ -29,6 +29,11 @@
 #define FIB_MOB_WALL2     0x08u /* models the wall at z = h */
 #define FIB_MOB_DENSE     0x10u /* has its own dense assembly (else generic) */
 
+/* Narrowest channel (d) rpy-wall2 accepts: below it single-wall superposition
+ * is not positive definite for one or two beads somewhere in [a, h - a]
+ * (found by the scan in tests/check_wall_rungs.c). */
+#define FIB_RPY_WALL2_H_MIN 3.0
+
 typedef struct fib_mobility fib_mobility;
 
 typedef struct fib_mobility_type {

@@ -86,6 +86,14 @@ void fib_run_positions(const fib_run *run, const double *y, double *r);
 /* Right-hand side dy/dt at state y (no allocation); returns 0 or FIB_ENONFINITE. */
 int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt);
 
+/* The "frozen mobility" Jacobian J[dim^2] (row-major, overwritten) of the
+ * right-hand side at y: M(r) dF/dr + grad v0 for the positions (the analytic
+ * force Jacobian of fib_fiber.h through the dense mobility, with dM/dr F and the
+ * stresslet terms' derivatives left out), and grad v0_x(z_M)/N for the path
+ * integrals.  Only for runs with an implicit stepper and run.jacobian = frozen
+ * (else FIB_EINVAL).  No allocation. */
+int fib_run_jacobian(fib_run *run, double t, const double *y, double *J);
+
 /* Non-hydrodynamic forces F[3B] at full positions r[3B] (overwritten): the
  * elastic forces of every fiber plus, when channel.repulsion > 0, the soft
  * bead-wall repulsion F_z = eps (1 - g/delta)^2 for surface gaps g < delta. */

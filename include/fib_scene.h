@@ -44,6 +44,7 @@ typedef struct fib_scene {
   char planar[FIB_WORD_MAX];      /* model.planar: auto | off */
   double t_end, dt_out;           /* run.t_end, run.dt_out, d/v_m */
   char stepper[FIB_WORD_MAX];     /* run.stepper: a GSL odeiv2 name */
+  char jacobian[FIB_WORD_MAX];    /* run.jacobian: frozen | fd (implicit steppers) */
   double rtol, atol;              /* run.rtol, run.atol */
   long max_flips, max_steps;      /* run.max_flips, run.max_steps (0: none) */
   double max_wall_s;              /* run.max_wall_s, s (0: none) */

@@ -15,4 +15,12 @@ int fib_rpy_apply(const fib_mobility *m, const double *r, const double *F, doubl
 int fib_rpy_assemble(const fib_mobility *m, const double *r, double *M);
 void fib_rpy_stresslet_pairs(const fib_mobility *m, const double *r, const double *E, double *U);
 
+/* Wall rungs (lib/mobility_wall.c): one wall at z = 0 (top = 0) or both
+ * walls by single-wall superposition (top = 1).  Same contracts as the rung
+ * operations; the workspace holds fib_wall_work_size(n) bytes. */
+size_t fib_wall_work_size(size_t n);
+int fib_wall_apply(const fib_mobility *m, int top, const double *r, const double *F, double *U);
+int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U);
+int fib_wall_assemble(const fib_mobility *m, int top, const double *r, double *M);
+
 #endif

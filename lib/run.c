@@ -20,6 +20,8 @@ struct fib_run {
   size_t nq;        /* offset of the path integrals in the state: 2B or 3B */
   double *r3, *u3;  /* [3B] full positions and velocities for the RHS of a planar state */
   double *r3h;      /* [3B] full positions for the hooks (never used by the RHS) */
+  int jac_frozen;   /* run.jacobian = frozen and an implicit stepper */
+  double *Mden, *K, *JJ; /* [9B^2] mobility, force Jacobian, their product (frozen Jacobian) */
   fib_fiber *fib;   /* [nf] elastic parameters */
   size_t *first;    /* [nf] first global bead */
   fib_flow flow;
@@ -61,6 +63,9 @@ void fib_run_free(fib_run *run) {
   free(run->r3);
   free(run->u3);
   free(run->r3h);
+  free(run->Mden);
+  free(run->K);
+  free(run->JJ);
   free(run->obs);
   free(run->obs_ev);
   free(run->xM0);
@@ -108,6 +113,14 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->cap = calloc(run->nf, sizeof *run->cap);
   run->lag = calloc(run->nf, sizeof *run->lag);
   run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
+  run->jac_frozen = fib_ode_stepper_implicit(s->stepper) && strcmp(s->jacobian, "frozen") == 0;
+  if (run->jac_frozen) {
+    size_t d3 = 3 * run->B;
+    run->Mden = malloc(d3 * d3 * sizeof *run->Mden);
+    run->K = malloc(d3 * d3 * sizeof *run->K);
+    run->JJ = malloc(d3 * d3 * sizeof *run->JJ);
+    if (!run->Mden || !run->K || !run->JJ) goto fail;
+  }
   if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
       !run->cap || !run->lag || !run->mob)
     goto fail;
@@ -214,11 +227,100 @@ int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt) {
   return FIB_SUCCESS;
 }
 
+/* State index of full component c (0, 1, 2) of bead b, or -1 (y of a planar state). */
+static long state_index(const fib_run *run, size_t b, int c) {
+  if (!run->planar) return (long)(3 * b + (size_t)c);
+  return c == 1 ? -1 : (long)(2 * b + (c == 2 ? 1 : 0));
+}
+
+int fib_run_jacobian(fib_run *run, double t, const double *y, double *J) {
+  (void)t;
+  if (!run->jac_frozen) return FIB_EINVAL;
+  const fib_scene *s = run->scene;
+  size_t B = run->B, d3 = 3 * B, dim = run->dim;
+  const double *r = positions(run, y, run->r3);
+  /* K = dF/dr: the fibers' analytic blocks, plus the repulsion's diagonal. */
+  memset(run->K, 0, d3 * d3 * sizeof *run->K);
+  for (size_t f = 0; f < run->nf; f++) {
+    size_t o = 3 * run->first[f];
+    int st = fib_fiber_jacobian(&run->fib[f], r + o, run->K + o * d3 + o, d3);
+    if (st) return st;
+  }
+  double eps = s->repulsion, del = s->repulsion_range, a = FIB_BEAD_RADIUS;
+  if (eps > 0.0 && s->walls > 0)
+    for (size_t b = 0; b < B; b++) {
+      double g = r[3 * b + 2] - a, *kz = run->K + (3 * b + 2) * d3 + 3 * b + 2;
+      if (g < del) *kz -= 2.0 * eps * (1.0 - g / del) / del;
+      g = s->h - a - r[3 * b + 2];
+      if (s->walls == 2 && g < del) *kz -= 2.0 * eps * (1.0 - g / del) / del;
+    }
+  int st = fib_mobility_assemble(run->mob, r, run->Mden);
+  if (st) return st;
+  /* JJ = M K using K's band: bead k couples to beads j of its fiber with |k - j| <= 2. */
+  memset(run->JJ, 0, d3 * d3 * sizeof *run->JJ);
+  for (size_t f = 0; f < run->nf; f++) {
+    size_t b0 = run->first[f], n = run->fib[f].n;
+    for (size_t j = b0; j < b0 + n; j++) {
+      size_t k0 = j >= b0 + 2 ? j - 2 : b0, k1 = j + 2 < b0 + n ? j + 2 : b0 + n - 1;
+      for (size_t i = 0; i < d3; i++) {
+        const double *Mi = run->Mden + i * d3;
+        double *JJi = run->JJ + i * d3 + 3 * j;
+        for (size_t k = k0; k <= k1; k++)
+          for (int c = 0; c < 3; c++) {
+            double m = Mi[3 * k + c];
+            if (m == 0.0) continue;
+            const double *Kk = run->K + (3 * k + (size_t)c) * d3 + 3 * j;
+            JJi[0] += m * Kk[0];
+            JJi[1] += m * Kk[1];
+            JJi[2] += m * Kk[2];
+          }
+      }
+    }
+  }
+  /* The ambient velocity's own gradient at each bead (the Faxen shift is
+   * uniform for these flows; the stresslet terms' derivatives are left out of
+   * this approximate Jacobian, like dM/dr F). */
+  for (size_t b = 0; b < B; b++) {
+    double g[9];
+    fib_flow_eval(&run->flow, r + 3 * b, NULL, g, NULL);
+    for (int p = 0; p < 3; p++)
+      for (int q = 0; q < 3; q++) run->JJ[(3 * b + (size_t)p) * d3 + 3 * b + (size_t)q] += g[3 * p + q];
+  }
+  memset(J, 0, dim * dim * sizeof *J);
+  for (size_t bi = 0; bi < B; bi++)
+    for (int p = 0; p < 3; p++) {
+      long si = state_index(run, bi, p);
+      if (si < 0) continue;
+      for (size_t bj = 0; bj < B; bj++)
+        for (int q = 0; q < 3; q++) {
+          long sj = state_index(run, bj, q);
+          if (sj >= 0) J[(size_t)si * dim + (size_t)sj] = run->JJ[(3 * bi + (size_t)p) * d3 + 3 * bj + (size_t)q];
+        }
+    }
+  /* q_f' = v0_x(centroid): its gradient spread evenly over the fiber's beads. */
+  for (size_t f = 0; f < run->nf; f++) {
+    double c[3], g[9];
+    centroid(run, f, r, c);
+    fib_flow_eval(&run->flow, c, NULL, g, NULL);
+    size_t n = run->fib[f].n;
+    for (size_t b = run->first[f]; b < run->first[f] + n; b++)
+      for (int q = 0; q < 3; q++) {
+        long sj = state_index(run, b, q);
+        if (sj >= 0) J[(run->nq + f) * dim + (size_t)sj] = g[q] / (double)n;
+      }
+  }
+  return FIB_SUCCESS;
+}
+
 /* ODE callbacks: a failed force or velocity evaluation (a collapsed bond, a
  * non-finite rung result) is a barrier: the integrator retries smaller and ends
  * the run as non-finite if it cannot get past it. */
 static int ode_rhs(double t, const double *y, double *f, void *ctx) {
   return fib_run_rhs(ctx, t, y, f) ? FIB_END_NON_FINITE : 0;
+}
+
+static int ode_jac(double t, const double *y, double *J, void *ctx) {
+  return fib_run_jacobian(ctx, t, y, J) ? FIB_END_NON_FINITE : 0;
 }
 
 static void ode_events(double t, const double *y, double *g, void *ctx) {
@@ -366,7 +468,7 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
   }
   run->hooks = hooks;
   run->steps = 0;
-  fib_ode_problem p = {run->dim, ode_rhs, NULL, run->nf, ode_events, run};
+  fib_ode_problem p = {run->dim, ode_rhs, run->jac_frozen ? ode_jac : NULL, run->nf, ode_events, run};
   fib_ode_opts o;
   memset(&o, 0, sizeof o);
   o.stepper = s->stepper;

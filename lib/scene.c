@@ -64,10 +64,19 @@ static int planar_known(const char *w) {
 }
 static const char *planar_at(size_t i) { return planar_words[i]; }
 
+static const char *const jacobian_words[] = {"frozen", "fd", NULL};
+static int jacobian_known(const char *w) {
+  for (size_t i = 0; jacobian_words[i]; i++)
+    if (strcmp(w, jacobian_words[i]) == 0) return 1;
+  return 0;
+}
+static const char *jacobian_at(size_t i) { return jacobian_words[i]; }
+
 static const word_set FLOWS = {"flow type", flow_known, flow_at};
 static const word_set STEPPERS = {"stepper", stepper_known, stepper_at};
 static const word_set RUNGS = {"rung", rung_known, rung_at};
 static const word_set PLANAR = {"planar mode", planar_known, planar_at};
+static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
 #define PATH NULL /* a word without a list: any non-empty text */
 
 /* The key table, in the order of physics.md section 10.
@@ -113,6 +122,8 @@ static const word_set PLANAR = {"planar mode", planar_known, planar_at};
     "d/v_m", "output interval")                                                           \
   S("run", "stepper", FIB_VALUE_WORD, stepper, 0, 0, 0, &STEPPERS, "msbdf",               \
     "a GSL odeiv2 stepper name", "", "integrator")                                        \
+  S("run", "jacobian", FIB_VALUE_WORD, jacobian, 0, 0, 0, &JACOBIANS, "frozen",          \
+    "frozen or fd", "", "Jacobian for implicit steppers: M dF/dr + grad v0, or finite differences") \
   S("run", "rtol", FIB_VALUE_REAL, rtol, R_GT | R_LT, 0, 1, NULL, "1e-7", "in (0, 1)",    \
     "1", "relative tolerance")                                                            \
   S("run", "atol", FIB_VALUE_REAL, atol, R_GT | R_LT, 0, 1, NULL, "1e-9", "in (0, 1)",    \

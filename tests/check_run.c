@@ -226,6 +226,46 @@ START_TEST(test_wall_repulsion_force) {
 }
 END_TEST
 
+/* Oracle: for the free rung U = v0(r) + Faxen + mu0 F(r) exactly, so the
+ * "frozen mobility" Jacobian mu0 dF/dr + grad v0 is the exact Jacobian: it
+ * must equal central differences of the right-hand side, in 3D and planar
+ * states, with the path-integral rows. */
+START_TEST(test_frozen_jacobian_free_rung) {
+  const char *kv3[] = {"model.rung=free", "fiber.N=6", "fiber.azimuth=0.3", "fiber.tilt=0.2",
+                       "channel.repulsion=2", "fiber.z0=1.3", NULL};
+  const char *kv2[] = {"model.rung=free", "fiber.N=6", "fiber.tilt=0.2", "fiber.2.z0=30", NULL};
+  const char *const *cases[] = {kv3, kv2};
+  for (int c = 0; c < 2; c++) {
+    fib_scene *s = scene_of(cases[c]);
+    int st;
+    char msg[256];
+    fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+    ck_assert_ptr_nonnull(run);
+    size_t dim = fib_run_dim(run);
+    double y[64], yp[64], fp[64], fm[64], J[64 * 64];
+    fib_run_initial_state(run, y);
+    unsigned long long seed = 7;
+    for (size_t i = 0; i < dim; i++) y[i] += 0.05 * (fib_test_uniform(&seed) - 0.5); /* bend, stretch */
+    ck_assert_int_eq(fib_run_jacobian(run, 0.0, y, J), FIB_SUCCESS);
+    for (size_t j = 0; j < dim; j++) {
+      double h = 1e-6;
+      memcpy(yp, y, dim * sizeof *y);
+      yp[j] = y[j] + h;
+      ck_assert_int_eq(fib_run_rhs(run, 0.0, yp, fp), 0);
+      yp[j] = y[j] - h;
+      ck_assert_int_eq(fib_run_rhs(run, 0.0, yp, fm), 0);
+      for (size_t i = 0; i < dim; i++) {
+        double fd = (fp[i] - fm[i]) / (2 * h);
+        ck_assert_msg(fabs(J[i * dim + j] - fd) < 1e-6 * (1.0 + fabs(fd)), "case %d: J[%zu][%zu] = %.10g, fd %.10g",
+                      c, i, j, J[i * dim + j], fd);
+      }
+    }
+    fib_run_free(run);
+    fib_scene_free(s);
+  }
+}
+END_TEST
+
 static Suite *run_suite(void) {
   Suite *s = suite_create("run");
   TCase *tc = tcase_create("core");
@@ -239,6 +279,7 @@ static Suite *run_suite(void) {
   tcase_add_test(tc, test_bead_overlap);
   tcase_add_test(tc, test_planar_dimension);
   tcase_add_test(tc, test_wall_repulsion_force);
+  tcase_add_test(tc, test_frozen_jacobian_free_rung);
   suite_add_tcase(s, tc);
   return s;
 }
