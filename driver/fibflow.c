@@ -354,12 +354,15 @@ static void print_summary(const driver *d, const fib_run_summary *sum, const cha
           sum->detail[0] ? sum->detail : "-");
   for (size_t f = 0; f < sum->n_fibers && f < 10; f++) {
     const fib_fiber_result *fr = &sum->fiber[f];
-    char flips[160], tau[160];
+    char flips[160], tau[160], dz[160];
+    size_t m = fr->n_flips > 1 ? fr->n_flips - 1 : 0;
     list_times(fr->flips, fr->n_flips, flips, sizeof flips);
-    list_times(fr->tau, fr->n_flips > 1 ? fr->n_flips - 1 : 0, tau, sizeof tau);
+    list_times(fr->tau, m, tau, sizeof tau);
+    list_times(fr->dz_mid, m, dz, sizeof dz);
     fprintf(stderr, "fibflow: fiber %zu: %zu flips%s%s%s%s\n", f + 1, fr->n_flips,
-            fr->n_flips ? " at t = " : "", flips, fr->n_flips > 1 ? "; tau = " : "",
-            fr->n_flips > 1 ? tau : "");
+            fr->n_flips ? " at t = " : "", flips, m ? "; tau = " : "", m ? tau : "");
+    /* Delta z_mid over each tumbling time: the migration the seed studies. */
+    if (m) fprintf(stderr, "fibflow: fiber %zu: dz_mid per tau = %s\n", f + 1, dz);
   }
   if (sum->n_fibers > 10) fprintf(stderr, "fibflow: (%zu more fibers)\n", sum->n_fibers - 10);
   if (d->n_frames)

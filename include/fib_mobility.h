@@ -31,8 +31,10 @@
 
 /* Narrowest channel (d) rpy-wall2 accepts: below it single-wall superposition
  * is not positive definite for one or two beads somewhere in [a, h - a]
- * (found by the scan in tests/check_wall_rungs.c). */
-#define FIB_RPY_WALL2_H_MIN 3.0
+ * (found by the scan in tests/check_wall_rungs.c: the worst case is two beads
+ * touching opposite walls, one above the other, which loses definiteness below
+ * h = 5.69; one bead alone below h = 2.70). */
+#define FIB_RPY_WALL2_H_MIN 6.0
 
 typedef struct fib_mobility fib_mobility;
 

@@ -62,9 +62,12 @@ static fib_run *run_scene(const fib_scene *s, watch *w) {
 /* Oracle: on the centreline of plane Poiseuille flow the strain vanishes and a
  * straight fiber along x feels no force, so every bead moves with
  * v0(h/2) + Faxen = v_m (1 - (4/3) a^2/h^2) (physics.md 2, 9): the fiber only
- * translates, at exactly that speed, for every rung. */
+ * translates, at exactly that speed, for every rung that models this channel
+ * (the two walls' images cancel on the midplane by mirror symmetry). */
 START_TEST(test_centreline_translates) {
-  const char *rung = fib_mobility_registry[_i]->name;
+  const fib_mobility_type *T = fib_mobility_registry[_i];
+  const char *rung = T->name;
+  if ((T->caps & FIB_MOB_WALL1) && !(T->caps & FIB_MOB_WALL2)) return; /* one-wall rung: not a channel */
   char rk[64];
   snprintf(rk, sizeof rk, "model.rung=%s", rung);
   const char *kv[] = {"fiber.z0=25", "run.t_end=400", "run.dt_out=20", rk, NULL};

@@ -91,9 +91,12 @@ END_TEST
 /* A fiber started at rest length in quiescent fluid stays exactly there, for
  * every rung (no force, no flow: U = 0). */
 START_TEST(test_rest_stays) {
-  char rk[64];
-  snprintf(rk, sizeof rk, "model.rung=%s", fib_mobility_registry[_i]->name);
-  const char *kv[] = {"channel.walls=0", "flow.type=none", rk, "fiber.N=6", "fiber.tilt=0.4",
+  const fib_mobility_type *T = fib_mobility_registry[_i];
+  char rk[64], wk[32];
+  snprintf(rk, sizeof rk, "model.rung=%s", T->name);
+  /* The walls the rung models (it refuses other scenes). */
+  snprintf(wk, sizeof wk, "channel.walls=%d", (T->caps & FIB_MOB_WALL2) ? 2 : (T->caps & FIB_MOB_WALL1) ? 1 : 0);
+  const char *kv[] = {wk, "flow.type=none", rk, "fiber.N=6", "fiber.tilt=0.4",
                       "run.t_end=5", "run.dt_out=1", NULL};
   fib_scene *s = scene_of(kv);
   fib_run *run;

@@ -1,0 +1,151 @@
+/* mobility_wall.c -- the parts shared by the wall rungs rpy-wall1 and rpy-wall2:
+ * Rotne-Prager-Blake sums over one wall at z = 0 and, by single-wall
+ * superposition, a second one at z = h (physics.md sections 3-5;
+ * hydro-reference.md sections 2 and 3.1).
+ *
+ *   U = b o [ M^RPY(x~) + sum_walls dM^wall(x~) ] (b o F)
+ *   U_amb = v0 + Faxen + free-space stresslet pairs
+ *           + sum_{i,j} b_i b_j sum_walls dU^wall(x~_i, x~_j; E0(r_j))
+ *
+ * x~ are the centres clamped to at least a from every modelled wall and
+ * b_i = min(1, distance to the nearest modelled wall / a) (>= 0): the damping
+ * of Balboa Usabiaga, Delmotte & Donev, J. Chem. Phys. 146, 134104 (2017),
+ * App. A, which keeps M symmetric positive definite for every centre above the
+ * wall and makes a bead's mobility vanish as its centre reaches the wall; the
+ * stresslet wall terms get the same treatment so that nothing diverges before
+ * the run ends with wall-contact (physics.md 5).  The top wall is the bottom
+ * one in mirrored coordinates (x, y, h - z) with P = diag(1, 1, -1):
+ * dM_top = P dM_bot P, dU_top(E) = P dU_bot(P E P) (true tensors, no det P). */
+#include <string.h>
+#include "fib_mobility.h"
+#include "fib_status.h"
+#include "mobility_internal.h"
+#include "wall_kernels.h"
+
+/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n]. */
+size_t fib_wall_work_size(size_t n) { return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n) * sizeof(double); }
+
+typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E; } wall_view;
+
+static wall_view view(const fib_mobility *m) {
+  double *w = m->work;
+  size_t n = m->n;
+  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n};
+  return v;
+}
+
+/* Clamped and mirrored centres and the damping factors; returns 1 if some
+ * bead is damped (closer than a to a modelled wall). */
+static int prepare(const fib_mobility *m, int top, const double *r, wall_view *v) {
+  double a = m->a, h = m->h;
+  int damped = 0;
+  for (size_t i = 0; i < m->n; i++) {
+    double z = r[3 * i + 2], zt = z < a ? a : z, d = z;
+    if (top) {
+      if (zt > h - a) zt = h - a;
+      if (h - z < d) d = h - z;
+    }
+    double b = d / a;
+    b = b < 0.0 ? 0.0 : (b > 1.0 ? 1.0 : b);
+    damped |= b < 1.0;
+    v->b[i] = b;
+    v->xt[3 * i] = v->xm[3 * i] = r[3 * i];
+    v->xt[3 * i + 1] = v->xm[3 * i + 1] = r[3 * i + 1];
+    v->xt[3 * i + 2] = zt;
+    v->xm[3 * i + 2] = h - zt;
+  }
+  return damped;
+}
+
+/* The reflected block for target i, source j: bottom wall, plus the mirrored
+ * top wall when modelled.  M[9] overwritten, units of mu0. */
+static void wall_block(const wall_view *v, int top, double a, size_t i, size_t j, double M[9]) {
+  fib_wall_uf(v->xt + 3 * i, v->xt + 3 * j, a, M);
+  if (top) {
+    double T[9];
+    fib_wall_uf(v->xm + 3 * i, v->xm + 3 * j, a, T);
+    /* P T P flips the sign of the xz, yz, zx, zy entries. */
+    for (int p = 0; p < 3; p++)
+      for (int q = 0; q < 3; q++) M[3 * p + q] += ((p == 2) != (q == 2)) ? -T[3 * p + q] : T[3 * p + q];
+  }
+}
+
+int fib_wall_apply(const fib_mobility *m, int top, const double *r, const double *F, double *U) {
+  wall_view v = view(m);
+  size_t n = m->n;
+  double mu = 1.0 / (6.0 * m->a);
+  prepare(m, top, r, &v);
+  for (size_t i = 0; i < n; i++)
+    for (int p = 0; p < 3; p++) v.Ft[3 * i + p] = v.b[i] * F[3 * i + p];
+  int st = fib_rpy_apply(m, v.xt, v.Ft, v.Ut);
+  if (st) return st;
+  for (size_t i = 0; i < n; i++) {
+    double M[9];
+    const double *Fi = v.Ft + 3 * i;
+    wall_block(&v, top, m->a, i, i, M);
+    for (int p = 0; p < 3; p++) v.Ut[3 * i + p] += mu * (M[3 * p] * Fi[0] + M[3 * p + 1] * Fi[1] + M[3 * p + 2] * Fi[2]);
+    /* Pair relation dM_ji = dM_ij^T: one kernel call per unordered pair. */
+    for (size_t j = i + 1; j < n; j++) {
+      const double *Fj = v.Ft + 3 * j;
+      wall_block(&v, top, m->a, i, j, M);
+      for (int p = 0; p < 3; p++) {
+        v.Ut[3 * i + p] += mu * (M[3 * p] * Fj[0] + M[3 * p + 1] * Fj[1] + M[3 * p + 2] * Fj[2]);
+        v.Ut[3 * j + p] += mu * (M[p] * Fi[0] + M[3 + p] * Fi[1] + M[6 + p] * Fi[2]);
+      }
+    }
+  }
+  for (size_t i = 0; i < n; i++)
+    for (int p = 0; p < 3; p++) U[3 * i + p] = v.b[i] * v.Ut[3 * i + p];
+  return FIB_SUCCESS;
+}
+
+int fib_wall_assemble(const fib_mobility *m, int top, const double *r, double *Mfull) {
+  wall_view v = view(m);
+  size_t n = m->n, d = 3 * n;
+  double mu = 1.0 / (6.0 * m->a);
+  prepare(m, top, r, &v);
+  int st = fib_rpy_assemble(m, v.xt, Mfull);
+  if (st) return st;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i; j < n; j++) {
+      double M[9];
+      wall_block(&v, top, m->a, i, j, M);
+      for (int p = 0; p < 3; p++)
+        for (int q = 0; q < 3; q++) {
+          Mfull[(3 * i + p) * d + 3 * j + q] += mu * M[3 * p + q];
+          if (j != i) Mfull[(3 * j + q) * d + 3 * i + p] += mu * M[3 * p + q];
+        }
+    }
+  for (size_t i = 0; i < d; i++)
+    for (size_t j = 0; j < d; j++) Mfull[i * d + j] *= v.b[i / 3] * v.b[j / 3];
+  return FIB_SUCCESS;
+}
+
+int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U) {
+  wall_view v = view(m);
+  size_t n = m->n;
+  fib_mobility_faxen(m, r, U);
+  if (m->flow.type == &fib_flow_none) return FIB_SUCCESS; /* no strain anywhere */
+  prepare(m, top, r, &v);
+  for (size_t i = 0; i < n; i++) fib_flow_strain(&m->flow, r + 3 * i, v.E + 9 * i);
+  fib_rpy_stresslet_pairs(m, r, v.E, U);
+  for (size_t j = 0; j < n; j++) {
+    const double *Ej = v.E + 9 * j;
+    double PEP[9];
+    for (int p = 0; p < 3; p++)
+      for (int q = 0; q < 3; q++) PEP[3 * p + q] = ((p == 2) != (q == 2)) ? -Ej[3 * p + q] : Ej[3 * p + q];
+    for (size_t i = 0; i < n; i++) {
+      double bb = v.b[i] * v.b[j], dU[3];
+      if (bb == 0.0) continue;
+      fib_wall_stresslet(v.xt + 3 * i, v.xt + 3 * j, Ej, m->a, dU);
+      for (int p = 0; p < 3; p++) U[3 * i + p] += bb * dU[p];
+      if (top) {
+        fib_wall_stresslet(v.xm + 3 * i, v.xm + 3 * j, PEP, m->a, dU);
+        U[3 * i] += bb * dU[0];
+        U[3 * i + 1] += bb * dU[1];
+        U[3 * i + 2] -= bb * dU[2];
+      }
+    }
+  }
+  return FIB_SUCCESS;
+}
