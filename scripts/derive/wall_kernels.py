@@ -18,7 +18,8 @@ What it derives (hydro-reference.md sections 2.1-2.6, 6; physics.md sections 4-5
   (a) the reflected translational RPY block (Swan & Brady 2007, Eqs. 8-17):
       dM^UF(x, y) = (1 + a^2/6 lap_x)(1 + a^2/6 lap_y) Gw(x, y),
       the derivatives in y acting on y through R = x - y* AND through h = y3
-      (done here literally: Gw is written as a function of the six coordinates);
+      (by the chain rule d/dy3 = d/dR3 + d/dh, checked against sympy's own
+      differentiation of Gw written out in the six coordinates, assertion 4);
   (b) the wall image of the bead-stresslet coupling: bead j (at y) in the local
       strain E carries the stresslet S = (20/3) pi eta a^3 E (Batchelor's sign), whose
       flow is u_a(x) = -S_bc d/dy_c G_ab(x, y) (derivative at the source: a force
@@ -29,26 +30,30 @@ What it derives (hydro-reference.md sections 2.1-2.6, 6; physics.md sections 4-5
 
 Each kernel is a homogeneous function of (R, h, a); it is emitted as a polynomial in
     e = R/|R| (unit vector), q = h/|R|, s = a/|R|,
-reduced with e.e = 1 to first degree in e_z, and common subexpressions shared (sympy
-cse).  Only small integer powers occur; they are printed as products (no pow()).
+reduced with e.e = 1 to first degree in e_z, rewritten in Horner form in s, q, e_z and
+with common subexpressions shared (sympy cse).  Only small integer powers occur; they
+are printed as products (no pow()).
 The same formula with x = y gives the self terms (Gw is smooth there: R = 2h z^).
 
-Assertions (the script exits non-zero if any fails):
+Assertions (the script exits non-zero and writes nothing if any fails):
   1. J + Gw = 0 on the wall z = 0 (no slip), symbolically.
   2. Gw is divergence-free in its field index (incompressible flow) and in its
      source index (so the isotropic part of E drives no image flow), symbolically.
   3. Lorentz reciprocity Gw_ab(x, y) = Gw_ba(y, x) at random points (30 digits).
-  4. dM^UF self term = hydro-reference section 2.3 closed forms, symbolically.
-  5. dM^UF pair term = section 2.4 (f1..f5, implemented here independently) at random
+  4. The chain-rule differentiation used for speed (working variables R, h = y3,
+     rho = 1/|R|) equals sympy's own d/dx, d/dy of the explicit Gw(x1..y3), for
+     dM^UF and for the stresslet flow, at random points (1e-20).
+  5. dM^UF self term = hydro-reference section 2.3 closed forms, symbolically.
+  6. dM^UF pair term = section 2.4 (f1..f5, implemented here independently) at random
      points, and the pair relation dM(x, y) = dM(y, x)^T, to 1e-20 (30 digits).
-  6. Free-space analogue: the operator of (b) applied to the Oseen tensor J instead of
+  7. Free-space analogue: the operator of (b) applied to the Oseen tensor J instead of
      Gw equals the free-space kernel of physics.md section 4 / lib/rpy_kernels.h for
      r >= 2a, alpha = -8a^5/(3r^4), beta = -5a^3/(2r^2) + 20a^5/(3r^4), symbolically.
-  7. Stresslet self term in simple shear u = gdot z x^ at height h (physics.md 4,
+  8. Stresslet self term in simple shear u = gdot z x^ at height h (physics.md 4,
      hydro-reference 2.6): dU_x/(gdot h) = -(5/16)(a/h)^3 + (1/4)(a/h)^5 - (5/48)(a/h)^7,
      dU_y = dU_z = 0, symbolically.
-  8. The emitted (reduced, e-q-s) polynomials equal the x-y expressions at random
-     points (30 digits, 1e-20).
+  9. The emitted polynomials (reduced, e-q-s form) and their Horner evaluation form
+     equal the unreduced expressions at random points (30 digits, 1e-20).
 
 References: J. R. Blake, Proc. Camb. Phil. Soc. 70, 303 (1971); J. W. Swan & J. F. Brady,
 Phys. Fluids 19, 113306 (2007); G. K. Batchelor, J. Fluid Mech. 41, 545 (1970) (stresslet).
@@ -79,6 +84,10 @@ OUT = os.path.join(ROOT, "lib", "wall_kernels_gen.c")
 x1, x2, x3, y1, y2, y3 = sp.symbols("x1 x2 x3 y1 y2 y3", real=True)
 XS, YS = (x1, x2, x3), (y1, y2, y3)
 a = sp.Symbol("a", positive=True)
+# Working variables of the derivation: R = (X1, X2, X3) (x - y* for the image, x - y
+# in free space), h = y3 and rho = 1/|R|, so that every kernel is a polynomial.
+X1, X2, X3, h, rho = sp.symbols("X1 X2 X3 h rho", real=True)
+XV = (X1, X2, X3)
 # Symmetric traceless strain, E_zz = -E_xx - E_yy (the trace drives no flow: check 2).
 Exx, Eyy, Exy, Exz, Eyz = sp.symbols("Exx Eyy Exy Exz Eyz", real=True)
 E5 = (Exx, Eyy, Exy, Exz, Eyz)
@@ -101,53 +110,69 @@ def delta(i, j):
     return sp.Integer(1) if i == j else sp.Integer(0)
 
 
-def lap(f, v):
-    return sum(sp.diff(f, c, 2) for c in v)
+# ------------------------------------------------- chain-rule differentiation
+#
+# How each coordinate enters the working variables.  For the image, R = x - y*
+# with y* = (y1, y2, -y3) and h = y3, so d/dy3 acts through R3 AND through h
+# (Swan & Brady 2007's point: dropping the h-dependence breaks the pair relation).
+IMAGE = {x1: ((X1, 1),), x2: ((X2, 1),), x3: ((X3, 1),),
+         y1: ((X1, -1),), y2: ((X2, -1),), y3: ((X3, 1), (h, 1))}
+FREE = {x1: ((X1, 1),), x2: ((X2, 1),), x3: ((X3, 1),),
+        y1: ((X1, -1),), y2: ((X2, -1),), y3: ((X3, -1),)}
+
+
+def dvar(p, v):
+    """Partial derivative in a working variable, with d rho/dX_k = -X_k rho^3."""
+    r = sp.diff(p, v)
+    if v in XV:
+        r += sp.diff(p, rho) * (-v * rho ** 3)
+    return r
+
+
+def D(p, coord, chain):
+    """d p / d coord (a coordinate of x or y), by the chain rule."""
+    return sp.expand(sum(k * dvar(p, v) for v, k in chain[coord]))
+
+
+def lap(p, coords, chain):
+    return sp.expand(sum(D(D(p, c, chain), c, chain) for c in coords))
+
+
+def literal(p, image=True):
+    """A working-variable expression as an explicit function of x, y."""
+    if image:
+        Rv = (x1 - y1, x2 - y2, x3 + y3)
+    else:
+        Rv = (x1 - y1, x2 - y2, x3 - y3)
+    sub = {XV[k]: Rv[k] for k in range(3)}
+    sub[h] = y3
+    sub[rho] = 1 / sp.sqrt(sum(c ** 2 for c in Rv))
+    return p.subs(sub)
 
 
 # ---------------------------------------------------------------- Blake 1971
 
-def oseen(r):
-    """J(r) in units of 1/(8 pi eta): I/r + r r^T/r^3."""
-    rn = sp.sqrt(sum(c ** 2 for c in r))
-    return sp.Matrix(3, 3, lambda i, j: delta(i, j) / rn + r[i] * r[j] / rn ** 3)
+def oseen():
+    """J(r) in units of 1/(8 pi eta): I/r + r r^T/r^3, r = (X1, X2, X3)."""
+    return sp.Matrix(3, 3, lambda i, j: delta(i, j) * rho + XV[i] * XV[j] * rho ** 3)
 
 
 def blake_image():
-    """Gw(x, y) in units of 1/(8 pi eta) (hydro-reference.md 2.1).  The bracket is
-    differentiated with respect to R at fixed h, then R = x - y* and h = y3 are
-    substituted, so that Gw is an explicit function of all six coordinates."""
-    Rv = sp.symbols("R1:4", real=True)
-    hh = sp.Symbol("hh", positive=True)
-    Rn = sp.sqrt(sum(c ** 2 for c in Rv))
+    """Gw in units of 1/(8 pi eta) (hydro-reference.md 2.1): the bracket is
+    differentiated with respect to R at fixed h."""
     P = (1, 1, -1)
 
     def bracket(al):
-        return hh * Rv[al] / Rn ** 3 - (delta(al, 2) / Rn + Rv[al] * Rv[2] / Rn ** 3)
+        return h * XV[al] * rho ** 3 - (delta(al, 2) * rho + XV[al] * X3 * rho ** 3)
 
-    G = sp.Matrix(3, 3, lambda al, be: -(delta(al, be) / Rn + Rv[al] * Rv[be] / Rn ** 3)
-                  + 2 * hh * P[be] * sp.diff(bracket(al), Rv[be]))
-    return G.subs({Rv[0]: x1 - y1, Rv[1]: x2 - y2, Rv[2]: x3 + y3, hh: y3})
+    return sp.Matrix(3, 3, lambda al, be: sp.expand(
+        -(delta(al, be) * rho + XV[al] * XV[be] * rho ** 3)
+        + 2 * h * P[be] * dvar(bracket(al), XV[be])))
 
 
 # ------------------------------------------------ rewriting into e, q, s form
 
 NRM = ex ** 2 + ey ** 2 + ez ** 2
-
-
-def to_eqs(expr, image=True):
-    """Rewrite a homogeneous expression in (x, y, a) into (e, q, s) times a power
-    of L = |R|: x - y* = L e (image) or x - y = L e (free space), y3 = L q, a = L s."""
-    if image:
-        sub = {x1: y1 + L * ex, x2: y2 + L * ey, x3: L * ez - y3}
-    else:
-        sub = {x1: y1 + L * ex, x2: y2 + L * ey, x3: y3 + L * ez}
-    e = expr.subs(sub).subs({y3: L * q, a: L * s})
-    e = e.replace(lambda z: z.is_Pow and sp.expand(z.base - L ** 2 * NRM) == 0,
-                  lambda z: (L ** 2) ** z.exp)
-    e = e.replace(lambda z: z.is_Pow and sp.expand(z.base - NRM) == 0,
-                  lambda z: sp.Integer(1))
-    return sp.expand(e)
 
 
 def reduce_sphere(p):
@@ -156,9 +181,11 @@ def reduce_sphere(p):
     return sp.expand(r.as_expr())
 
 
-def scaled(expr, power, image=True):
-    """expr = L**power * (polynomial in e, q, s); return the reduced polynomial."""
-    e = sp.expand(to_eqs(expr, image) / L ** power)
+def scaled(p, power):
+    """p = L**power * (polynomial in e, q, s) under R = L e, h = L q, rho = 1/L,
+    a = L s; return that polynomial reduced with e.e = 1."""
+    e = sp.expand(p.subs({X1: L * ex, X2: L * ey, X3: L * ez, h: L * q, rho: 1 / L, a: L * s})
+                  / L ** power)
     assert L not in e.free_symbols, "not homogeneous of degree %d" % power
     return reduce_sphere(e)
 
@@ -167,38 +194,38 @@ def scaled(expr, power, image=True):
 
 def derive_uf(Gw):
     """dM^UF in units of mu0 = 1/(6 pi eta a): (3a/4) times the operator on Gw."""
-    M = Gw.applyfunc(lambda g: g + a ** 2 / 6 * lap(g, YS))
-    M = M.applyfunc(lambda g: g + a ** 2 / 6 * lap(g, XS))
-    return M * (3 * a / 4)
+    M = Gw.applyfunc(lambda g: sp.expand(g + a ** 2 / 6 * lap(g, YS, IMAGE)))
+    return M.applyfunc(lambda g: sp.expand(3 * a / 4 * (g + a ** 2 / 6 * lap(g, XS, IMAGE))))
 
 
-def stresslet_flow(G):
+def stresslet_flow(G, chain):
     """-(S_bc d/dy_c G_ab) with S = (20/3) pi eta a^3 E, G in units of 1/(8 pi eta):
     the flow of the stresslet at y, 3-vector, velocity units (E rate x length)."""
     pref = -sp.Rational(20, 3) * sp.pi * a ** 3 / (8 * sp.pi)  # = -(5/6) a^3
-    return sp.Matrix([pref * sum(sp.diff(G[al, be], YS[ga]) * EMAT[be, ga]
-                                 for be in range(3) for ga in range(3))
+    return sp.Matrix([sp.expand(pref * sum(D(G[al, be], YS[ga], chain) * EMAT[be, ga]
+                                           for be in range(3) for ga in range(3)))
                       for al in range(3)])
 
 
-def faxen_stresslet(V):
+def faxen_stresslet(V, chain):
     """(1 + a^2/6 lap_x)(1 + a^2/10 lap_y) applied to the 3-vector V."""
-    V = V.applyfunc(lambda g: g + a ** 2 / 10 * lap(g, YS))
-    return V.applyfunc(lambda g: g + a ** 2 / 6 * lap(g, XS))
+    V = V.applyfunc(lambda g: sp.expand(g + a ** 2 / 10 * lap(g, YS, chain)))
+    return V.applyfunc(lambda g: sp.expand(g + a ** 2 / 6 * lap(g, XS, chain)))
 
 
 # ------------------------------------------------------------------ checks
 
 def check_blake(Gw):
-    J = oseen([x1 - y1, x2 - y2, x3 - y3])
+    G = literal(Gw)
+    J = literal(oseen(), image=False)
     u, v = sp.symbols("u v", real=True)
-    wall = (J + Gw).subs(x3, 0).subs({x1: y1 + u, x2: y2 + v})
+    wall = (J + G).subs(x3, 0).subs({x1: y1 + u, x2: y2 + v})
     check(all(sp.simplify(c) == 0 for c in wall), "J + Gw = 0 on z = 0 (no slip, Blake 1971)")
-    div_x = [sp.simplify(sum(sp.diff(Gw[al, be], XS[al]) for al in range(3))) for be in range(3)]
-    div_y = [sp.simplify(sum(sp.diff(Gw[al, be], YS[be]) for be in range(3))) for al in range(3)]
+    div_x = [sp.simplify(sum(sp.diff(G[al, be], XS[al]) for al in range(3))) for be in range(3)]
+    div_y = [sp.simplify(sum(sp.diff(G[al, be], YS[be]) for be in range(3))) for al in range(3)]
     check(all(d == 0 for d in div_x), "div_x Gw = 0 (incompressible image flow)")
     check(all(d == 0 for d in div_y), "div_y Gw = 0 (isotropic strain drives no image flow)")
-    f = sp.lambdify(XS + YS, Gw, "mpmath")
+    f = sp.lambdify(XS + YS, G, "mpmath")
     rng = random.Random(7)
     worst = 0
     for _ in range(20):
@@ -208,6 +235,47 @@ def check_blake(Gw):
         worst = max(worst, max(abs(A[i, j] - B[j, i]) for i in range(3) for j in range(3)))
     check(worst < 1e-25, "Gw(x, y) = Gw(y, x)^T at 20 random points (Lorentz reciprocity), max %.1e"
           % float(worst))
+
+
+def random_pair(rng):
+    """Two bead centres (a = 1) with heights in [1, 6] and distance >= 2."""
+    while True:
+        xi = [mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(1, 6))]
+        xj = [mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(1, 6))]
+        if sum((u - v) ** 2 for u, v in zip(xi, xj)) >= 4:
+            return xi, xj
+
+
+def eqs_point(xi, xj, av):
+    """Emission variables (e, q, s) of the pair (xi target, xj source)."""
+    Rv = [xi[0] - xj[0], xi[1] - xj[1], xi[2] + xj[2]]
+    R = mpmath.sqrt(sum(c * c for c in Rv))
+    return [Rv[0] / R, Rv[1] / R, Rv[2] / R, xj[2] / R, av / R]
+
+
+def check_chain_rule(Gw, M, V):
+    """The chain-rule engine against sympy's own differentiation of the explicit
+    x, y expressions (the h = y3 dependence included), at random points."""
+    G = literal(Gw)
+    Ml = G.applyfunc(lambda g: g + a ** 2 / 6 * sum(sp.diff(g, c, 2) for c in YS))
+    Ml = Ml.applyfunc(lambda g: 3 * a / 4 * (g + a ** 2 / 6 * sum(sp.diff(g, c, 2) for c in XS)))
+    pref = -sp.Rational(5, 6) * a ** 3
+    Vl = sp.Matrix([pref * sum(sp.diff(G[al, be], YS[ga]) * EMAT[be, ga]
+                               for be in range(3) for ga in range(3)) for al in range(3)])
+    args = XS + YS + (a,) + E5
+    fl = sp.lambdify(args, Ml, "mpmath"), sp.lambdify(args, Vl, "mpmath")
+    fe = sp.lambdify(args, literal(M), "mpmath"), sp.lambdify(args, literal(V), "mpmath")
+    rng = random.Random(5)
+    worst = 0
+    for _ in range(10):
+        xi, xj = random_pair(rng)
+        pt = xi + xj + [mpmath.mpf(rng.uniform(0.5, 1.5))] + [mpmath.mpf(rng.uniform(-1, 1)) for _ in E5]
+        for lit, eng in zip(fl, fe):
+            A, B = lit(*pt), eng(*pt)
+            worst = max(worst, max(abs(A[i, j] - B[i, j])
+                                   for i in range(A.rows) for j in range(A.cols)))
+    check(worst < 1e-20, "chain rule (through R and h) = sympy's d/dx, d/dy of the explicit "
+                         "Gw(x, y): dM^UF and the stresslet flow, max %.1e" % float(worst))
 
 
 def ref_uf_self(hs):
@@ -238,90 +306,80 @@ def ref_uf_pair(xi, xj):
              for j in range(3)] for i in range(3)]
 
 
-def random_pair(rng):
-    """Two bead centres (a = 1) with heights >= 1 and pair distance >= 2, or the same
-    point twice (self term) now and then."""
-    while True:
-        xi = [mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(1, 6))]
-        xj = [mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(-4, 4)), mpmath.mpf(rng.uniform(1, 6))]
-        if sum((u - v) ** 2 for u, v in zip(xi, xj)) >= 4:
-            return xi, xj
-
-
-def eqs_point(xi, xj, av):
-    Rv = [xi[0] - xj[0], xi[1] - xj[1], xi[2] + xj[2]]
-    R = mpmath.sqrt(sum(c * c for c in Rv))
-    return {ex: Rv[0] / R, ey: Rv[1] / R, ez: Rv[2] / R, q: xj[2] / R, s: av / R}
-
-
 def check_uf(M, Mred):
-    hh = sp.Symbol("hh", positive=True)
-    Ms = M.subs({x1: 0, y1: 0, x2: 0, y2: 0, x3: hh * a, y3: hh * a})
-    diff = (Ms - ref_uf_self(hh)).applyfunc(sp.simplify)
-    check(diff == sp.zeros(3, 3), "dM^UF self term = hydro-reference 2.3 (symbolic)")
+    H = sp.Symbol("H", positive=True)  # centre height in units of a
+    self_sub = {X1: 0, X2: 0, X3: 2 * H * a, h: H * a, rho: 1 / (2 * H * a)}
+    diff = (M.subs(self_sub) - ref_uf_self(H)).applyfunc(sp.simplify)
+    check(diff == sp.zeros(3, 3), "dM^UF self term (x = y) = hydro-reference 2.3 (symbolic)")
 
-    f = sp.lambdify(XS + YS + (a,), M, "mpmath")
     fr = sp.lambdify((ex, ey, ez, q, s), sp.Matrix(3, 3, Mred), "mpmath")
     rng = random.Random(11)
-    w_ref = w_rec = w_red = 0
+    w_ref = w_rec = 0
     for _ in range(40):
         xi, xj = random_pair(rng)
-        A = f(*(xi + xj + [1]))
-        B = f(*(xj + xi + [1]))
+        A = fr(*eqs_point(xi, xj, 1))
+        B = fr(*eqs_point(xj, xi, 1))
         ref = ref_uf_pair(xi, xj)
-        pt = eqs_point(xi, xj, 1)
-        C = fr(pt[ex], pt[ey], pt[ez], pt[q], pt[s])
         for i in range(3):
             for j in range(3):
                 w_ref = max(w_ref, abs(A[i, j] - ref[i][j]))
                 w_rec = max(w_rec, abs(A[i, j] - B[j, i]))
-                w_red = max(w_red, abs(A[i, j] - C[i, j]))
     check(w_ref < 1e-20, "dM^UF pair = hydro-reference 2.4 f1..f5 at 40 random pairs, max %.1e"
           % float(w_ref))
     check(w_rec < 1e-20, "dM^UF(x, y) = dM^UF(y, x)^T at 40 random pairs, max %.1e" % float(w_rec))
-    check(w_red < 1e-20, "emitted e-q-s form of dM^UF = x-y form, max %.1e" % float(w_red))
 
 
 def check_stresslet_free():
     """Assertion 6: the operator of (b) on J reproduces lib/rpy_kernels.h (r >= 2a)."""
-    J = oseen([x1 - y1, x2 - y2, x3 - y3])
-    U = faxen_stresslet(stresslet_flow(J))
+    U = faxen_stresslet(stresslet_flow(oseen(), FREE), FREE)
     ev = sp.Matrix([ex, ey, ez])
     Ee = EMAT * ev
     eEe = (ev.T * EMAT * ev)[0, 0]
     # r = L, a = L s: alpha = -8a^5/(3r^4) = -(8/3) L s^5, beta = L(-(5/2)s^3 + (20/3)s^5).
     alpha = -sp.Rational(8, 3) * s ** 5
     beta = -sp.Rational(5, 2) * s ** 3 + sp.Rational(20, 3) * s ** 5
-    ok = True
-    for k in range(3):
-        d = scaled(U[k], 1, image=False) - reduce_sphere(sp.expand(alpha * Ee[k] + beta * ev[k] * eEe))
-        ok = ok and sp.expand(d) == 0
-    check(ok, "free-space analogue: operator on J = alpha E.r^ + beta r^(r^.E.r^) of physics.md 4 "
-              "(symbolic)")
+    ok = all(sp.expand(scaled(U[k], 1) - reduce_sphere(sp.expand(alpha * Ee[k] + beta * ev[k] * eEe)))
+             == 0 for k in range(3))
+    check(ok, "free-space analogue: the operator on J = alpha E.r^ + beta r^(r^.E.r^) of "
+              "physics.md 4, r >= 2a (symbolic)")
 
 
 def check_stresslet_self(U, Ured):
-    hh, gd = sp.symbols("hh gdot", positive=True)
+    H, gd = sp.symbols("H gdot", positive=True)  # height in units of a, shear rate
     shear = {Exx: 0, Eyy: 0, Exy: 0, Eyz: 0, Exz: gd / 2}
-    Us = U.subs({x1: 0, y1: 0, x2: 0, y2: 0, x3: hh, y3: hh}).subs(shear)
-    t = a / hh
+    Us = U.subs({X1: 0, X2: 0, X3: 2 * H * a, h: H * a, rho: 1 / (2 * H * a)}).subs(shear)
+    t = 1 / H
     lag = -sp.Rational(5, 16) * t ** 3 + sp.Rational(1, 4) * t ** 5 - sp.Rational(5, 48) * t ** 7
-    ok = sp.simplify(Us[0] / (gd * hh) - lag) == 0 and sp.simplify(Us[1]) == 0 and sp.simplify(Us[2]) == 0
+    ok = (sp.simplify(Us[0] / (gd * H * a) - lag) == 0 and sp.simplify(Us[1]) == 0
+          and sp.simplify(Us[2]) == 0)
     check(ok, "stresslet self term in shear: dU_x/(gdot h) = -(5/16)(a/h)^3 + (1/4)(a/h)^5 "
               "- (5/48)(a/h)^7, dU_y = dU_z = 0 (symbolic)")
-
-    f = sp.lambdify(XS + YS + (a,) + E5, U, "mpmath")
+    # The emitted polynomials (dU/a) against the unreduced expression.
+    fu = sp.lambdify((X1, X2, X3, h, rho, a) + E5, U, "mpmath")
     fr = sp.lambdify((ex, ey, ez, q, s) + E5, sp.Matrix(Ured), "mpmath")
     rng = random.Random(13)
     worst = 0
     for _ in range(40):
         xi, xj = random_pair(rng)
         Ev = [mpmath.mpf(rng.uniform(-1, 1)) for _ in range(5)]
-        A = f(*(xi + xj + [1] + Ev))
-        pt = eqs_point(xi, xj, 1)
-        C = fr(pt[ex], pt[ey], pt[ez], pt[q], pt[s], *Ev)
-        worst = max(worst, max(abs(A[k] - C[k]) for k in range(3)))  # dU/a with a = 1
-    check(worst < 1e-20, "emitted e-q-s form of the stresslet image = x-y form, max %.1e" % float(worst))
+        Rv = [xi[0] - xj[0], xi[1] - xj[1], xi[2] + xj[2]]
+        A = fu(*(Rv + [xj[2], 1 / mpmath.sqrt(sum(c * c for c in Rv)), 1] + Ev))
+        C = fr(*(eqs_point(xi, xj, 1) + Ev))
+        worst = max(worst, max(abs(A[k] - C[k]) for k in range(3)))
+    check(worst < 1e-20, "emitted e-q-s form of the stresslet image = unreduced form, max %.1e"
+          % float(worst))
+
+
+def check_same(A, B):
+    args = (ex, ey, ez, q, s) + E5
+    fa, fb = sp.lambdify(args, A, "mpmath"), sp.lambdify(args, B, "mpmath")
+    rng = random.Random(17)
+    worst = 0
+    for _ in range(20):
+        xi, xj = random_pair(rng)
+        pt = eqs_point(xi, xj, 1) + [mpmath.mpf(rng.uniform(-1, 1)) for _ in E5]
+        worst = max(worst, max(abs(u - v) for u, v in zip(fa(*pt), fb(*pt))))
+    check(worst < 1e-20, "Horner evaluation form = emitted polynomials, max %.1e" % float(worst))
 
 
 # ------------------------------------------------------------------ emission
@@ -330,7 +388,7 @@ class Printer(C99CodePrinter):
     """C99 printer: rationals as exact double quotients (folded by the compiler)."""
 
     def _print_Rational(self, expr):
-        return "(%d.0/%d.0)" % (expr.p, expr.q) if expr.q != 1 else "%d.0" % expr.p
+        return "%d.0/%d.0" % (expr.p, expr.q) if expr.q != 1 else "%d.0" % expr.p
 
 
 def powers_to_symbols(exprs, bases):
@@ -385,11 +443,12 @@ HEADER = """\
  *   dU    = (1 + a^2/6 lap_x)(1 + a^2/10 lap_y) [-(5/6) a^3 E_bc d/dy_c Gw_ab]
  * (Gw in units 1/(8 pi eta); the y-derivatives act through R = x - y* and h = y3).
  * Inputs: e = R/|R| with R = (xi - xj, yi - yj, zi + zj), q = z_j/|R|, s = a/|R|;
- * polynomials reduced with e.e = 1 to first degree in e_z.
+ * polynomials reduced with e.e = 1 to first degree in e_z, no pow().
  *
  * Checks made by the script before writing this file (all passed):
  *   - J + Gw = 0 on z = 0; div_x Gw = 0 and div_y Gw = 0 (symbolic);
  *   - Lorentz reciprocity Gw(x, y) = Gw(y, x)^T (random points, 30 digits);
+ *   - its chain-rule derivatives = sympy's d/dx, d/dy of the explicit Gw(x, y);
  *   - dM^UF self term = hydro-reference 2.3 closed forms (symbolic);
  *   - dM^UF pair term = hydro-reference 2.4 f1..f5 and dM(x, y) = dM(y, x)^T at
  *     random pairs (30 digits, 1e-20);
@@ -397,7 +456,8 @@ HEADER = """\
  *     the free-space kernel of lib/rpy_kernels.h (r >= 2a) (symbolic);
  *   - stresslet self term in shear gdot z x^: dU_x/(gdot h) = -(5/16)(a/h)^3
  *     + (1/4)(a/h)^5 - (5/48)(a/h)^7 (symbolic);
- *   - these emitted polynomials = the unreduced expressions (random points, 1e-20).
+ *   - the code below (Horner form in s, q, e_z, shared subexpressions) = the
+ *     unreduced expressions (random points, 30 digits, 1e-20).
  */
 #include "wall_kernels.h"
 
@@ -418,28 +478,37 @@ void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
 
 
 def generate():
-    print("deriving Blake's image tensor ...", file=sys.stderr)
+    print("Blake's image tensor ...", file=sys.stderr)
     Gw = blake_image()
     check_blake(Gw)
 
-    print("deriving dM^UF ...", file=sys.stderr)
+    print("dM^UF and the stresslet image ...", file=sys.stderr)
     M = derive_uf(Gw)
+    V = stresslet_flow(Gw, IMAGE)
+    check_chain_rule(Gw, M, V)
     Mred = [scaled(M[i, j], 0) for i in range(3) for j in range(3)]
     check_uf(M, Mred)
 
-    print("deriving the stresslet image ...", file=sys.stderr)
     check_stresslet_free()
-    U = faxen_stresslet(stresslet_flow(Gw))
-    # dU has units of E x length; emit dU/a = (dU/L)/s.
+    U = faxen_stresslet(V, IMAGE)
+    # dU has units of E x length; emit dU/a = (dU/L)/s (every term has s^2 or higher).
     Ured = [reduce_sphere(sp.expand(scaled(U[k], 1) / s)) for k in range(3)]
-    assert all(sp.Poly(u, s).monoms()[-1][0] >= 1 for u in Ured)
+    assert all(min(m[0] for m in sp.Poly(u, s).monoms()) >= 1 for u in Ured)
     check_stresslet_self(U, Ured)
+
+    # Evaluation form: Horner in s, q, e_z (exact rewrite, about half the flops of
+    # the expanded polynomials); the stresslet collected by strain component first.
+    gens = (s, q, ez)
+    Mh = [sp.horner(m, *gens) for m in Mred]
+    Uh = [sp.Add(*[sp.horner(sp.Poly(u, *E5).coeff_monomial(Ec), *gens) * Ec for Ec in E5])
+          for u in Ured]
+    check_same(Mred + Ured, Mh + Uh)
 
     if failures:
         return None
     bases = (ex, ey, ez, q, s)
-    uf = c_body(Mred, "M", bases)
-    st = c_body(Ured, "dU", bases)
+    uf = c_body(Mh, "M", bases)
+    st = c_body(Uh, "dU", bases)
     return HEADER.format(ver=sp.__version__, uf=uf, st=st)
 
 
