@@ -37,8 +37,9 @@
  * Units and layouts: 3 x 3 matrices row-major, M[3*row + col]; mobilities are
  * dimensionless multiples of mu0 = 1/(6 pi eta a); strains E[9] row-major (any
  * rate unit) and the velocities they induce in (rate unit) x (length unit).
- * Outputs are overwritten.  Nothing allocates; no pow(); about 150 (UF) and 400
- * (stresslet) flops a call.
+ * Outputs are overwritten.  Nothing allocates; no pow(); one sqrt and one
+ * division a call, then about 130 (UF) and 460 (stresslet) floating-point
+ * operations (Horner form, shared subexpressions): ~40 ns and ~85 ns at -O2.
  */
 #ifndef FIB_WALL_KERNELS_H
 #define FIB_WALL_KERNELS_H

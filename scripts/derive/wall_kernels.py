@@ -5,7 +5,7 @@
     python3 scripts/derive/wall_kernels.py --check    # derive, check, compare with the committed file
 
 A developer tool only: the generated C is committed and the build never runs this
-script (CI needs no sympy).  Runtime about a minute.
+script (CI needs no sympy).  Runtime under a minute (sympy 1.14).
 
 What it derives (hydro-reference.md sections 2.1-2.6, 6; physics.md sections 4-5):
 
@@ -114,7 +114,8 @@ def delta(i, j):
 #
 # How each coordinate enters the working variables.  For the image, R = x - y*
 # with y* = (y1, y2, -y3) and h = y3, so d/dy3 acts through R3 AND through h
-# (Swan & Brady 2007's point: dropping the h-dependence breaks the pair relation).
+# (Swan & Brady 2007's point: dropping the h-dependence breaks the pair relation
+# dM(x, y) = dM(y, x)^T, and it even changes the self term: assertions 5, 6 fail).
 IMAGE = {x1: ((X1, 1),), x2: ((X2, 1),), x3: ((X3, 1),),
          y1: ((X1, -1),), y2: ((X2, -1),), y3: ((X3, 1), (h, 1))}
 FREE = {x1: ((X1, 1),), x2: ((X2, 1),), x3: ((X3, 1),),
@@ -171,9 +172,6 @@ def blake_image():
 
 
 # ------------------------------------------------ rewriting into e, q, s form
-
-NRM = ex ** 2 + ey ** 2 + ez ** 2
-
 
 def reduce_sphere(p):
     """Remainder of the polynomial p modulo e.e - 1, of degree <= 1 in e_z."""
