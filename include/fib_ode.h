@@ -34,6 +34,7 @@ typedef struct fib_ode_problem {
   size_t n_events;                         /* number of event functions */
   void (*events)(double t, const double *y, double *g, void *ctx); /* g[n_events] */
   void *ctx;
+  int autonomous;                          /* 1: f does not depend on t (df/dt = 0 for bsimp) */
 } fib_ode_problem;
 
 /* Hooks: each returns 0 to go on or an end code (> 0, FIB_END_*) to stop. */

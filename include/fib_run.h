@@ -7,6 +7,8 @@
  * positions are r[3B] interleaved (x, y, z), or, for a planar scene with
  * model.planar = auto (fib_scene_is_planar), r[2B] interleaved (x, z): the
  * y = 0 plane is invariant (y -> -y symmetry) so y and U_y are not integrated.
+ * Positions are held in a frame moving with a constant speed c along x (every
+ * rung and flow is translation invariant along x): see fib_run_positions.
  */
 #ifndef FIB_RUN_H
 #define FIB_RUN_H
@@ -80,8 +82,11 @@ void fib_run_initial_state(const fib_run *run, double *y);
 /* 1 when the run integrates the planar (x, z) state. */
 int fib_run_planar(const fib_run *run);
 
-/* Full bead positions r[3B] (overwritten) of a state y[fib_run_dim]. */
-void fib_run_positions(const fib_run *run, const double *y, double *r);
+/* Lab-frame bead positions r[3B] (overwritten) of a state y[fib_run_dim] at
+ * time t.  The state holds positions in a frame moving along x with the
+ * ambient speed at the fibers' initial centres (so that tolerances act on
+ * the shape, not on the distance travelled); x = x_state + c t. */
+void fib_run_positions(const fib_run *run, double t, const double *y, double *r);
 
 /* Right-hand side dy/dt at state y (no allocation); returns 0 or FIB_ENONFINITE. */
 int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt);

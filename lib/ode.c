@@ -89,11 +89,17 @@ static int wrap_jac(double t, const double y[], double *dfdy, double dfdt[], voi
     if (st) return st < 0 ? GSL_EBADFUNC : BARRIER_BASE + st;
   }
   const double sq = sqrt(DBL_EPSILON);
-  if ((st = wrap_rhs(t, y, w->fd_f0, w)) != GSL_SUCCESS) return st;
-  double dt = sq * fmax(1.0, fabs(t));
-  if ((st = wrap_rhs(t + dt, y, w->fd_f1, w)) != GSL_SUCCESS) return st;
-  for (size_t i = 0; i < n; i++) dfdt[i] = (w->fd_f1[i] - w->fd_f0[i]) / dt;
-  if (p->jac) return GSL_SUCCESS;
+  if (p->autonomous) {
+    memset(dfdt, 0, n * sizeof *dfdt);
+    if (p->jac) return GSL_SUCCESS;
+    if ((st = wrap_rhs(t, y, w->fd_f0, w)) != GSL_SUCCESS) return st;
+  } else {
+    if ((st = wrap_rhs(t, y, w->fd_f0, w)) != GSL_SUCCESS) return st;
+    double dt = sq * fmax(1.0, fabs(t));
+    if ((st = wrap_rhs(t + dt, y, w->fd_f1, w)) != GSL_SUCCESS) return st;
+    for (size_t i = 0; i < n; i++) dfdt[i] = (w->fd_f1[i] - w->fd_f0[i]) / dt;
+    if (p->jac) return GSL_SUCCESS;
+  }
   memcpy(w->fd_y, y, n * sizeof *y);
   for (size_t j = 0; j < n; j++) {
     double dy = sq * fmax(1.0, fabs(y[j]));

@@ -19,7 +19,9 @@ struct fib_run {
   int planar;       /* state holds (x, z) per bead only (physics.md: model only what the scene needs) */
   size_t nq;        /* offset of the path integrals in the state: 2B or 3B */
   double *r3, *u3;  /* [3B] full positions and velocities for the RHS of a planar state */
-  double *r3h;      /* [3B] full positions for the hooks (never used by the RHS) */
+  double *r3h;      /* [3B] full lab-frame positions for the hooks (never used by the RHS) */
+  double cx;        /* speed of the co-moving frame along x (see lab_positions) */
+  double *qlab;     /* [nf] path integrals in the lab frame, for the hooks */
   int jac_frozen;   /* run.jacobian = frozen and an implicit stepper */
   double *Mden, *K, *JJ; /* [9B^2] mobility, force Jacobian, their product (frozen Jacobian) */
   fib_fiber *fib;   /* [nf] elastic parameters */
@@ -40,6 +42,8 @@ struct fib_run {
   char *msg;
   size_t msg_len;
 };
+
+static void centroid(const fib_run *run, size_t f, const double *r, double c[3]);
 
 const fib_mobility *fib_run_mobility(const fib_run *run) { return run->mob; }
 size_t fib_run_dim(const fib_run *run) { return run->dim; }
@@ -63,6 +67,7 @@ void fib_run_free(fib_run *run) {
   free(run->r3);
   free(run->u3);
   free(run->r3h);
+  free(run->qlab);
   free(run->Mden);
   free(run->K);
   free(run->JJ);
@@ -106,6 +111,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->r3 = calloc(3 * run->B, sizeof *run->r3);
   run->u3 = calloc(3 * run->B, sizeof *run->u3);
   run->r3h = calloc(3 * run->B, sizeof *run->r3h);
+  run->qlab = calloc(run->nf, sizeof *run->qlab);
   run->obs = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs);
   run->obs_ev = calloc(FIB_OBS_COUNT * run->nf, sizeof *run->obs_ev);
   run->xM0 = calloc(run->nf, sizeof *run->xM0);
@@ -121,7 +127,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     run->JJ = malloc(d3 * d3 * sizeof *run->JJ);
     if (!run->Mden || !run->K || !run->JJ) goto fail;
   }
-  if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
+  if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->qlab || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
       !run->cap || !run->lag || !run->mob)
     goto fail;
   for (size_t f = 0; f < run->nf; f++) {
@@ -131,6 +137,15 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     run->fib[f].l0 = sp->l0;
     run->fib[f].A_bend = sp->A_bend;
     run->first[f] = fib_scene_first_bead(s, f);
+  }
+  /* The co-moving frame: the mean ambient speed at the fibers' initial centres. */
+  fib_scene_initial_positions(s, run->r3h);
+  run->cx = 0.0;
+  for (size_t f = 0; f < run->nf; f++) {
+    double c[3], v[3];
+    centroid(run, f, run->r3h, c);
+    fib_flow_eval(&run->flow, c, v, NULL, NULL);
+    run->cx += v[0] / (double)run->nf;
   }
   return run;
 fail:
@@ -143,7 +158,9 @@ fail_quiet:
 
 int fib_run_planar(const fib_run *run) { return run->planar; }
 
-/* Full positions of a state: y itself, or (x, 0, z) unpacked into buf. */
+/* Full positions of a state in the co-moving frame (what the RHS needs: every
+ * rung and flow is invariant under translations along x): y itself, or
+ * (x, 0, z) unpacked into buf. */
 static const double *positions(const fib_run *run, const double *y, double *buf) {
   if (!run->planar) return y;
   for (size_t b = 0; b < run->B; b++) {
@@ -152,6 +169,24 @@ static const double *positions(const fib_run *run, const double *y, double *buf)
     buf[3 * b + 2] = y[2 * b + 1];
   }
   return buf;
+}
+
+/* Lab-frame positions at time t into buf: x = xi + cx t.  The state holds xi,
+ * positions in a frame moving with cx along x, so that the relative tolerance
+ * acts on positions relative to the flow and not on the distance travelled
+ * (thousands of d in a seed run: rtol 1e-10 of x ~ 5000 would otherwise allow
+ * 5e-7 d of error per step in the fiber's shape). */
+static const double *lab_positions(const fib_run *run, double t, const double *y, double *buf) {
+  const double *r = positions(run, y, buf);
+  if (r != buf) memcpy(buf, r, 3 * run->B * sizeof *buf);
+  for (size_t b = 0; b < run->B; b++) buf[3 * b] += run->cx * t;
+  return buf;
+}
+
+/* Lab-frame path integrals q_f = int v0_x dt from the state's int (v0_x - cx) dt. */
+static const double *lab_paths(const fib_run *run, double t, const double *y) {
+  for (size_t f = 0; f < run->nf; f++) run->qlab[f] = y[run->nq + f] + run->cx * t;
+  return run->qlab;
 }
 
 void fib_run_initial_state(const fib_run *run, double *y) {
@@ -166,8 +201,8 @@ void fib_run_initial_state(const fib_run *run, double *y) {
   for (size_t f = 0; f < run->nf; f++) y[run->nq + f] = 0.0;
 }
 
-void fib_run_positions(const fib_run *run, const double *y, double *r) {
-  memcpy(r, positions(run, y, run->r3h), 3 * run->B * sizeof *r);
+void fib_run_positions(const fib_run *run, double t, const double *y, double *r) {
+  lab_positions(run, t, y, r);
 }
 
 int fib_run_forces(const fib_run *run, const double *r, double *F) {
@@ -211,18 +246,21 @@ int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt) {
   if (st) return st;
   st = fib_mobility_velocity(run->mob, r, run->F, U);
   if (st) return st;
-  /* In a planar scene U_y = 0 by the y -> -y symmetry: keep (U_x, U_z). */
+  /* In a planar scene U_y = 0 by the y -> -y symmetry: keep (U_x, U_z).  The
+   * frame moves with cx along x. */
   if (run->planar)
     for (size_t b = 0; b < run->B; b++) {
-      dydt[2 * b] = U[3 * b];
+      dydt[2 * b] = U[3 * b] - run->cx;
       dydt[2 * b + 1] = U[3 * b + 2];
     }
+  else
+    for (size_t b = 0; b < run->B; b++) dydt[3 * b] -= run->cx;
   /* q_f' = v0_x(z_M,f): the path integral behind lag_path (physics.md 6). */
   for (size_t f = 0; f < run->nf; f++) {
     double c[3], v[3];
     centroid(run, f, r, c);
     fib_flow_eval(&run->flow, c, v, NULL, NULL);
-    dydt[run->nq + f] = v[0];
+    dydt[run->nq + f] = v[0] - run->cx;
   }
   return FIB_SUCCESS;
 }
@@ -380,8 +418,8 @@ static int on_step(double t, const double *ys, void *ctx, char *det, size_t len)
 static int on_output(double t, const double *ys, void *ctx) {
   fib_run *run = ctx;
   size_t nf = run->nf;
-  const double *y = positions(run, ys, run->r3h);
-  fib_diag_eval(run->scene, &run->flow, t, y, ys + run->nq, run->xM0, run->obs);
+  const double *y = lab_positions(run, t, ys, run->r3h);
+  fib_diag_eval(run->scene, &run->flow, t, y, lab_paths(run, t, ys), run->xM0, run->obs);
   /* lag_rate: least-squares slope of lag(t) after the first flip. */
   for (size_t f = 0; f < nf; f++) {
     if (run->fr[f].n_flips == 0) continue;
@@ -419,8 +457,8 @@ static int on_event(size_t k, int dir, double t, const double *y, void *ctx) {
     if (!a || !b) return FIB_END_SOLVER_FAILURE;
     run->cap[k] = cap;
   }
-  fib_diag_eval(run->scene, &run->flow, t, positions(run, y, run->r3h), y + run->nq, run->xM0,
-                run->obs_ev);
+  fib_diag_eval(run->scene, &run->flow, t, lab_positions(run, t, y, run->r3h), lab_paths(run, t, y),
+                run->xM0, run->obs_ev);
   r->flips[r->n_flips] = t;
   r->z_mid_flip[r->n_flips] = run->obs_ev[FIB_OBS_Z_MID * run->nf + k];
   r->n_flips++;
@@ -468,7 +506,7 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
   }
   run->hooks = hooks;
   run->steps = 0;
-  fib_ode_problem p = {run->dim, ode_rhs, run->jac_frozen ? ode_jac : NULL, run->nf, ode_events, run};
+  fib_ode_problem p = {run->dim, ode_rhs, run->jac_frozen ? ode_jac : NULL, run->nf, ode_events, run, 1};
   fib_ode_opts o;
   memset(&o, 0, sizeof o);
   o.stepper = s->stepper;

@@ -66,7 +66,7 @@ static fib_ode_opts opts(const char *stepper, double tol, double t_end, double d
 /* Global error at t = 10 against the exact solution, one stepper. */
 static double rot_error(const char *name, double tol, fib_ode_result *res, rec_ctx *rec) {
   rot_ctx rc = {0.1, 1.0, 0};
-  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc, 1};
   fib_ode_opts o = opts(name, tol, 10.0, 1.0);
   memset(rec, 0, sizeof *rec);
   rec->dt = 1.0;
@@ -104,8 +104,8 @@ END_TEST
 /* The problem's own Jacobian is used when given (same accuracy, fewer RHS calls). */
 START_TEST(test_user_jacobian) {
   rot_ctx rc = {0.1, 1.0, 0};
-  fib_ode_problem p_fd = {2, rot_rhs, NULL, 0, NULL, &rc};
-  fib_ode_problem p_an = {2, rot_rhs, rot_jac, 0, NULL, &rc};
+  fib_ode_problem p_fd = {2, rot_rhs, NULL, 0, NULL, &rc, 1};
+  fib_ode_problem p_an = {2, rot_rhs, rot_jac, 0, NULL, &rc, 1};
   fib_ode_opts o = opts("bsimp", 1e-9, 10.0, 10.0);
   double y1[2] = {1, 0}, y2[2] = {1, 0};
   fib_ode_result r1, r2;
@@ -121,7 +121,7 @@ END_TEST
 START_TEST(test_event_location) {
   static const char *const names[] = {"rk8pd", "msbdf", "rkf45", "bsimp"};
   rot_ctx rc = {0.05, 1.0, 0};
-  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc};
+  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc, 1};
   fib_ode_opts o = opts(names[_i], 1e-10, 20.0, 5.0);
   rec_ctx rec = {0};
   rec.dt = 5.0;
@@ -142,7 +142,7 @@ END_TEST
 /* An event hook can end the run, which then stops at the event itself. */
 START_TEST(test_event_stops_run) {
   rot_ctx rc = {0.0, 1.0, 0};
-  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc};
+  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc, 1};
   fib_ode_opts o = opts("rk8pd", 1e-10, 100.0, 1.0);
   rec_ctx rec = {0};
   rec.dt = 1.0;
@@ -168,7 +168,7 @@ static int barrier_rhs(double t, const double *y, double *f, void *ctx) {
 }
 
 START_TEST(test_barrier) {
-  fib_ode_problem p = {1, barrier_rhs, NULL, 0, NULL, NULL};
+  fib_ode_problem p = {1, barrier_rhs, NULL, 0, NULL, NULL, 0};
   fib_ode_opts o = opts(fib_ode_stepper_names[_i], 1e-8, 10.0, 1.0);
   double y[1] = {0.0};
   fib_ode_result res;
@@ -188,7 +188,7 @@ static int blowup_rhs(double t, const double *y, double *f, void *ctx) {
 }
 
 START_TEST(test_blowup) {
-  fib_ode_problem p = {1, blowup_rhs, NULL, 0, NULL, NULL};
+  fib_ode_problem p = {1, blowup_rhs, NULL, 0, NULL, NULL, 0};
   fib_ode_opts o = opts(fib_ode_stepper_names[_i], 1e-8, 2.0, 0.5);
   double y[1] = {1.0};
   fib_ode_result res;
@@ -204,7 +204,7 @@ END_TEST
 
 START_TEST(test_budgets) {
   rot_ctx rc = {0.1, 1.0, 0};
-  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc, 1};
   fib_ode_opts o = opts("rkf45", 1e-10, 1000.0, 1.0);
   o.max_steps = 25;
   double y[2] = {1, 0};
@@ -224,7 +224,7 @@ END_TEST
 
 START_TEST(test_bad_options) {
   rot_ctx rc = {0.1, 1.0, 0};
-  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc};
+  fib_ode_problem p = {2, rot_rhs, NULL, 0, NULL, &rc, 1};
   fib_ode_opts o = opts("rk45", 1e-6, 1.0, 1.0);
   double y[2] = {1, 0};
   fib_ode_result res;

@@ -132,6 +132,143 @@ START_TEST(test_stiff_fiber_tumbles_periodically) {
 }
 END_TEST
 
+/* Time series of fiber 1 along a run. */
+typedef struct series {
+  size_t n, cap;
+  double *t, *zmid, *dx, *dz, max_abs_y;
+} series;
+
+static int series_frame(void *ctx, const fib_frame *fr) {
+  series *S = ctx;
+  if (S->n == S->cap) {
+    S->cap = S->cap ? 2 * S->cap : 256;
+    S->t = realloc(S->t, S->cap * sizeof *S->t);
+    S->zmid = realloc(S->zmid, S->cap * sizeof *S->zmid);
+    S->dx = realloc(S->dx, S->cap * sizeof *S->dx);
+    S->dz = realloc(S->dz, S->cap * sizeof *S->dz);
+    ck_assert(S->t && S->zmid && S->dx && S->dz);
+  }
+  size_t nf = fr->n_fibers;
+  S->t[S->n] = fr->t;
+  S->zmid[S->n] = fr->obs[FIB_OBS_Z_MID * nf];
+  S->dx[S->n] = fr->obs[FIB_OBS_DX * nf];
+  S->dz[S->n] = fr->obs[FIB_OBS_DZ * nf];
+  for (size_t b = 0; b < fr->n_beads; b++) S->max_abs_y = fmax(S->max_abs_y, fabs(fr->r[3 * b + 1]));
+  S->n++;
+  return 0;
+}
+
+static void series_free(series *S) {
+  free(S->t);
+  free(S->zmid);
+  free(S->dx);
+  free(S->dz);
+}
+
+static fib_run *run_series(const char *const *kv, series *S) {
+  fib_scene *s = scene_of(kv);
+  int st = 0;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(run != NULL, "%s", msg);
+  fib_run_hooks h = {series_frame, NULL, S, NULL};
+  ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  fib_scene_free(s);
+  return run;
+}
+
+/* Oracles (physics.md 9) on the seed's fiber between the walls (rpy-wall2,
+ * the default scene's rung), rtol 1e-11 over 3 flips (the model is mirror
+ * symmetric to 1e-12, check_wall_rungs; the runs differ by 6e-7 in z_mid at
+ * rtol 1e-11 and 7.5e-7 at 1e-10, rounding amplified while the fiber buckles):
+ *  - Poiseuille flow and the slit are symmetric under z -> h - z, so runs
+ *    from z0 and h - z0 are mirror images: z_mid(t; h - z0) = h - z_mid(t; z0)
+ *    (to 1e-6), dx equal, dz opposite, flips at the same times;
+ *  - the planar (x, z) integration of this planar scene equals the full 3D
+ *    one (z_mid, dx, dz, flip times to 1e-7 relative), and in 3D the fiber
+ *    started in y = 0 stays there (y -> -y symmetry). */
+START_TEST(test_wall2_mirror_planar_runs) {
+  const char *base[] = {"run.max_flips=3", "run.rtol=1e-11", "run.atol=1e-13", "model.rung=rpy-wall2",
+                        "fiber.z0=15", NULL, NULL};
+  series lo = {0}, hi = {0}, d3 = {0};
+  fib_run *r1 = run_series(base, &lo);
+  base[4] = "fiber.z0=35";
+  fib_run *r2 = run_series(base, &hi);
+  base[4] = "fiber.z0=15";
+  base[5] = "model.planar=off";
+  fib_run *r3 = run_series(base, &d3);
+  ck_assert_int_eq(fib_run_planar(r1), 1);
+  ck_assert_int_eq(fib_run_planar(r3), 0);
+  const fib_run_summary *s1 = fib_run_get_summary(r1), *s2 = fib_run_get_summary(r2),
+                        *s3 = fib_run_get_summary(r3);
+  ck_assert_str_eq(fib_end_word(s1->end), "max-flips");
+  ck_assert_uint_eq(s1->fiber[0].n_flips, 3);
+  ck_assert_uint_eq(s2->fiber[0].n_flips, 3);
+  ck_assert_uint_eq(s3->fiber[0].n_flips, 3);
+  for (size_t k = 0; k < 3; k++) {
+    double f1 = s1->fiber[0].flips[k];
+    ck_assert_double_lt(fabs(s2->fiber[0].flips[k] - f1), 1e-6 * f1);
+    ck_assert_double_lt(fabs(s3->fiber[0].flips[k] - f1), 1e-7 * f1);
+  }
+  size_t n = lo.n < hi.n ? lo.n : hi.n;
+  ck_assert_uint_gt(n, 500);
+  for (size_t i = 0; i < n && lo.t[i] == hi.t[i]; i++) {
+    ck_assert_double_lt(fabs(hi.zmid[i] - (50.0 - lo.zmid[i])), 1e-6);
+    /* dx, dz: 1e-6 of the fiber length.  Measured 1e-5 d at the third flip
+     * at rtol 1e-10 and 1e-11 alike: not integration error but rounding
+     * (z and h - z are not both exact) amplified by the buckling of the
+     * flexible fiber while it flips. */
+    ck_assert_double_lt(fabs(hi.dx[i] - lo.dx[i]), 1e-6 * 20.0);
+    ck_assert_double_lt(fabs(hi.dz[i] + lo.dz[i]), 1e-6 * 20.0);
+  }
+  n = lo.n < d3.n ? lo.n : d3.n;
+  for (size_t i = 0; i < n && lo.t[i] == d3.t[i]; i++) {
+    ck_assert_double_le(fabs(d3.zmid[i] - lo.zmid[i]), 1e-7 * fabs(lo.zmid[i]));
+    ck_assert_double_le(fabs(d3.dx[i] - lo.dx[i]), 1e-7 * 20.0); /* relative to the fiber length */
+    ck_assert_double_le(fabs(d3.dz[i] - lo.dz[i]), 1e-7 * 20.0);
+  }
+  ck_assert_double_eq(d3.max_abs_y, 0.0);
+  fib_run_free(r1);
+  fib_run_free(r2);
+  fib_run_free(r3);
+  series_free(&lo);
+  series_free(&hi);
+  series_free(&d3);
+}
+END_TEST
+
+/* Oracle (physics.md 9): a rigid fore-aft symmetric fiber tumbles periodically
+ * without net migration (reversibility of Stokes flow), so for a nearly rigid
+ * fiber between the walls the tumbling times agree and the net migration per
+ * tumbling time, a flexibility effect, falls like 1/A as A and k grow
+ * together (A = k = 1e2, 1e3, 1e4: successive ratios within 10 % of 10). */
+START_TEST(test_wall2_rigid_limit) {
+  double dz[3];
+  const char *As[] = {"100", "1000", "10000"};
+  for (int c = 0; c < 3; c++) {
+    char ka[64], kk[64];
+    snprintf(ka, sizeof ka, "fiber.A=%s", As[c]);
+    snprintf(kk, sizeof kk, "fiber.k=%s", As[c]);
+    const char *kv[] = {ka, kk, "run.max_flips=4", "run.rtol=1e-10", "run.atol=1e-12",
+                        "model.rung=rpy-wall2", NULL};
+    series S = {0};
+    fib_run *run = run_series(kv, &S);
+    const fib_fiber_result *fr = &fib_run_get_summary(run)->fiber[0];
+    ck_assert_uint_eq(fr->n_flips, 4);
+    dz[c] = fr->dz_per_tau;
+    ck_assert(isfinite(dz[c]));
+    if (c == 2)
+      for (size_t k = 1; k < 3; k++) ck_assert_double_lt(fabs(fr->tau[k] - fr->tau[0]), 1e-3 * fr->tau[0]);
+    fib_run_free(run);
+    series_free(&S);
+  }
+  for (int c = 0; c < 2; c++) {
+    double ratio = dz[c] / dz[c + 1];
+    ck_assert_msg(ratio > 9.0 && ratio < 11.0, "dz_per_tau(A=%s) / dz_per_tau(A=%s) = %g", As[c], As[c + 1], ratio);
+  }
+}
+END_TEST
+
 static Suite *physics_suite(void) {
   Suite *s = suite_create("physics");
   TCase *tc = tcase_create("runs");
@@ -142,6 +279,8 @@ static Suite *physics_suite(void) {
   tcase_add_loop_test(tc, test_centreline_translates, 0, (int)n);
   tcase_add_test(tc, test_rpy_starts_to_rotate);
   tcase_add_test(tc, test_stiff_fiber_tumbles_periodically);
+  tcase_add_test(tc, test_wall2_mirror_planar_runs);
+  tcase_add_test(tc, test_wall2_rigid_limit);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -70,7 +70,7 @@ START_TEST(test_dimer_relaxes) {
   double y[7];
   fib_run_initial_state(run, y);
   for (int p = 0; p < 3; p++) y[3 + p] = y[p] + 1.5 * (y[3 + p] - y[p]); /* l(0) = 1.5 */
-  fib_ode_problem pb = {dim, run_rhs, NULL, 0, NULL, run};
+  fib_ode_problem pb = {dim, run_rhs, NULL, 0, NULL, run, 1};
   fib_ode_opts o;
   memset(&o, 0, sizeof o);
   o.stepper = "rk8pd";
@@ -185,7 +185,7 @@ START_TEST(test_planar_dimension) {
     /* The packed state unpacks to the scene's initial positions. */
     double y[32], r[21], r0[21];
     fib_run_initial_state(run, y);
-    fib_run_positions(run, y, r);
+    fib_run_positions(run, 0.0, y, r);
     fib_scene_initial_positions(s, r0);
     for (int i = 0; i < 21; i++) ck_assert_double_eq(r[i], r0[i]);
     fib_run_free(run);
