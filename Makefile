@@ -60,6 +60,8 @@ LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/%.o)
 PIC_OBJ  := $(LIB_SRC:%.c=$(BUILD)/pic/%.o)
 DRV_OBJ  := $(DRV_COMMON:%.c=$(BUILD)/%.o)
 TESTS    := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+BENCH_SRC := $(sort $(wildcard tests/bench_*.c))
+BENCHES  := $(BENCH_SRC:tests/%.c=$(BUILD)/bench/%)
 STATIC   := $(BUILD)/libfibflow.a
 SHARED   := $(BUILD)/libfibflow.so.$(VERSION)
 
@@ -107,6 +109,18 @@ $(BUILD)/tests/check_scene_ini: $(BUILD)/tests/check_scene_ini.o $(DRV_OBJ) $(ST
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
 
 tests: $(TESTS) $(FIBFLOW)
+
+# Benchmarks (measurements, not tests): results under out/bench/.
+$(BUILD)/bench/%: $(BUILD)/tests/%.o $(STATIC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) -lm
+
+bench:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory $(BENCHES) $(FIBFLOW)
+	@mkdir -p out/bench
+	@echo "machine: $$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $$(nproc) cores"
+	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_velocity | tee out/bench/velocity.csv
 
 # check: install what is missing first, then build and run every suite.
 check:
