@@ -127,7 +127,13 @@ int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U)
   fib_mobility_faxen(m, r, U);
   if (m->flow.type == &fib_flow_none) return FIB_SUCCESS; /* no strain anywhere */
   prepare(m, top, r, &v);
-  for (size_t i = 0; i < n; i++) fib_flow_strain(&m->flow, r + 3 * i, v.E + 9 * i);
+  int xz_only = 1; /* every strain of the form Exz (x^z^ + z^x^): the unidirectional flows */
+  for (size_t i = 0; i < n; i++) {
+    const double *E = v.E + 9 * i;
+    fib_flow_strain(&m->flow, r + 3 * i, v.E + 9 * i);
+    xz_only &= E[0] == 0.0 && E[1] == 0.0 && E[3] == 0.0 && E[4] == 0.0 && E[5] == 0.0 &&
+               E[7] == 0.0 && E[8] == 0.0 && E[2] == E[6];
+  }
   fib_rpy_stresslet_pairs(m, r, v.E, U);
   for (size_t j = 0; j < n; j++) {
     const double *Ej = v.E + 9 * j;
@@ -137,10 +143,13 @@ int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U)
     for (size_t i = 0; i < n; i++) {
       double bb = v.b[i] * v.b[j], dU[3];
       if (bb == 0.0) continue;
-      fib_wall_stresslet(v.xt + 3 * i, v.xt + 3 * j, Ej, m->a, dU);
+      if (xz_only) fib_wall_stresslet_xz(v.xt + 3 * i, v.xt + 3 * j, Ej[2], m->a, dU);
+      else fib_wall_stresslet(v.xt + 3 * i, v.xt + 3 * j, Ej, m->a, dU);
       for (int p = 0; p < 3; p++) U[3 * i + p] += bb * dU[p];
       if (top) {
-        fib_wall_stresslet(v.xm + 3 * i, v.xm + 3 * j, PEP, m->a, dU);
+        /* top wall: the bottom kernel in mirrored coordinates with P E P */
+        if (xz_only) fib_wall_stresslet_xz(v.xm + 3 * i, v.xm + 3 * j, -Ej[2], m->a, dU);
+        else fib_wall_stresslet(v.xm + 3 * i, v.xm + 3 * j, PEP, m->a, dU);
         U[3 * i] += bb * dU[0];
         U[3 * i + 1] += bb * dU[1];
         U[3 * i + 2] -= bb * dU[2];

@@ -47,6 +47,14 @@ void fib_wall_stresslet(const double xi[3], const double xj[3], const double E[9
   for (int k = 0; k < 3; k++) dU[k] *= a; /* the raw kernel returns dU/a */
 }
 
+void fib_wall_stresslet_xz(const double xi[3], const double xj[3], double Exz, double a, double dU[3]) {
+  double g[5];
+  wall_geometry(xi, xj, a, g);
+  fib_wall_stresslet_xz_raw(g[0], g[1], g[2], g[3], g[4], dU);
+  const double c = a * Exz;
+  for (int k = 0; k < 3; k++) dU[k] *= c;
+}
+
 /* x~ = (x, y, h - z): the top wall at z = h seen as the bottom wall z = 0. */
 static void mirror(const double x[3], double h, double xm[3]) {
   xm[0] = x[0];

@@ -56,6 +56,9 @@ void fib_wall_uf_raw(double ex, double ey, double ez, double q, double s, double
 void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
                             const double E5[5], double dU[3]);
 
+/* dU[3] = dU_i / (a Exz) for the unit strain Exz = Ezx = 1 (other components 0). */
+void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]);
+
 /* ---- wall at z = 0 (lib/wall_kernels.c) ---- */
 
 /* M[9] = dM^UF_ij / mu0: the wall correction to the translational mobility, so
@@ -72,6 +75,11 @@ void fib_wall_uf(const double xi[3], const double xj[3], double a, double M[9]);
  * strain).  xi == xj gives the self term (the near-wall lag of a free bead). */
 void fib_wall_stresslet(const double xi[3], const double xj[3], const double E[9], double a,
                         double dU[3]);
+
+/* fib_wall_stresslet for a strain with only Exz = Ezx non-zero (the strain of every
+ * unidirectional flow v0_x(z)), about five times cheaper.  Mirrored to the top
+ * wall the strain changes sign (P E P), so dU_top = P dU_bot(x~i, x~j; -Exz). */
+void fib_wall_stresslet_xz(const double xi[3], const double xj[3], double Exz, double a, double dU[3]);
 
 /* ---- top wall at z = h, by mirroring (hydro-reference 3.1; physics.md 5) ----
  * x~ = (x, y, h - z), P = diag(1, 1, -1).  Velocities, forces and strains are true

@@ -26,7 +26,8 @@
  *   - stresslet self term in shear gdot z x^: dU_x/(gdot h) = -(5/16)(a/h)^3
  *     + (1/4)(a/h)^5 - (5/48)(a/h)^7 (symbolic);
  *   - the code below (Horner form in s, q, e_z, shared subexpressions) = the
- *     unreduced expressions (random points, 30 digits, 1e-20).
+ *     unreduced expressions (random points, 30 digits, 1e-20);
+ *   - the unit-Exz kernel = the general one at E = Exz (symbolic).
  */
 #include "wall_kernels.h"
 
@@ -205,4 +206,40 @@ void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
   dU[0] = t76*(Exx*(30*ex3 + t21*(-77*ex + 275*ex3 - 210*ex5 + 190*t56 - 315*t61 + t68 + t70*(2*ex3 + t69) + t73*(-23*ex3 + 18*ex5 + t30 + 27*t61 + 9*t66 - t72)) - t57*(10*ex3 - t32 + t74) + t75) + 5*Eyy*(-3*ex + 3*ex3 + ey2*t30 + t21*(-ex*t60 + 32*ex3 + s2*(-91*ex3 + 63*ex5 - 147*t56 + 189*t61 + t65 + 126*t66) + 49*t56 + t58 - t59 - t62 + t64*(-5*ex + 14*t56 + t63)) - t57*(ex3 + t55 + 2*t56)) - Eyz*t35 + t22*(t1 + t21*(ey*t15*(t13 - 1) - 105*t10 + t12 + t20*(ey*t19 + t16 - t17 + t18 - 63*t9) + t7 + t8 + 100*t9) - t3*t4*t6) - t54*(ez*t36 - t21*(ez*(-85*ex2 + t11 + t42 + t45) + t33*(-t39 + t47 + t48 + t49) - t53*(t19 - t50 - t51 + t52)) + t28*(-ey2 + t14*t3 - t37 + t38 + t40)));
   dU[1] = t76*(5*Exx*(ey*t37 - 3*ey + 3*ey3 + t21*(ey*t50 - ey*t87 + 32*ey3 + s2*(-91*ey3 + 63*ey5 + 189*t10 + t4 + 126*t88 - 147*t9) - t18 + t64*(-5*ey + t17 + 14*t9) + t7 - t86) - t57*(ey3 + t85 + 2*t9)) - Exz*t35 + Eyy*(30*ey3 + t21*(-77*ey + 275*ey3 - 210*ey5 - 315*t10 + t12 + t70*(2*ey3 + t89) + t73*(-23*ey3 + 18*ey5 - t1 + 27*t10 + t16 + 9*t88) + 190*t9) - t57*(-7*ey + 10*ey3 + t90) + t91) + t22*(t21*(ex*t15*(t51 - 1) + t20*(ex*t79 + t30 - 63*t56 + t62 - t63) + 100*t56 + t58 - 105*t61 + t68 + t78) - t6*t65*t77 + t72) - t84*(ez*t41 - t21*(ez*(-85*ey2 + t45 + t67 + t81) + t33*(-t2 + t49 + t82 + t83) - t53*(-49*ey2 - t13 + t52 + t79)) + t28*(-ex2 - 6*ey2 + t14*t77 + t40 + t80)));
   dU[2] = t76*(Exx*(-t21*(ez*(-215*ex2 + 210*ex4 - 130*ey2 + t100 + t67) - t102*(-21*ey2 + t47 + t52 + t87 + t94) + t33*(-75*ex2 + 70*ex4 - 45*ey2 + t101 + t83)) + t28*(10*ex4 - 9*ey2 + t14*(10*ex2 + t39 - 3) + t80 + t81 + t99) + t98*(2*ex2 + ey2 - 1)) + 10*Exy*(6*q*(5*t25 + 5*t26 + 5*t27 + t31) - t21*(ez*(-17*t23 + 21*t25 + 21*t26) + t34) + t24) + Eyy*(-t21*(ez*(-130*ex2 - 215*ey2 + 210*ey4 + t100 + t11) - t102*(-21*ex2 + t52 + t60 + t82 + t97) + t33*(-45*ex2 - 75*ey2 + 70*ey4 + t101 + t48)) + t28*(-9*ex2 + 10*ey4 + t14*(10*ey2 + t2 - 3) + t38 + t42 + t99) + t98*(ex2 + 2*ey2 - 1)) + t54*(t21*(-56*ex + 160*ex3 - 105*ex5 + t15*(7*t56 + t63 + t93) + 160*t56 - 210*t61 + t68 + t95*(ex*t94 + 8*ex - 28*ex3 - 28*t56 + t59 + 42*t61)) - t28*(-q*(5*ex3 + t74 + t93) + t92*(ex3 + t69)) + t75 + t78) + t84*(t21*(-56*ey + 160*ey3 - 105*ey5 - 210*t10 + t12 + t15*(ey*t13 + t17 + t96) + 160*t9 + t95*(ey*t97 + 8*ey - 28*ey3 + 42*t10 + t86 - 28*t9)) - t28*(-q*(5*ey3 + t90 + t96) + t92*(ey3 + t89)) + t8 + t91));
+}
+
+/* The same for the unit strain Exz = Ezx = 1 (every other component 0): the only
+ * strain of the unidirectional flows v0_x(z), a fifth of the general kernel's
+ * work.  dU[3] = dU_i / (a Exz). */
+void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]) {
+  const double ex2 = ex * ex;
+  const double ex3 = ex2 * ex;
+  const double ex4 = ex3 * ex;
+  const double ex5 = ex4 * ex;
+  const double ey2 = ey * ey;
+  const double ey3 = ey2 * ey;
+  const double ey4 = ey3 * ey;
+  const double s2 = s * s;
+  const double t0 = 5*ex2;
+  const double t1 = ez*q;
+  const double t2 = 10*q;
+  const double t3 = ex2*ey2;
+  const double t4 = 35*ex2;
+  const double t5 = 5*ey2;
+  const double t6 = 2*q;
+  const double t7 = 7*ey2;
+  const double t8 = 5*s2;
+  const double t9 = (2.0/3.0)*s2;
+  const double t10 = ex*ey;
+  const double t11 = ex*ey3;
+  const double t12 = ex3*ey;
+  const double t13 = ez*(-2*t10 + 3*t11 + 3*t12);
+  const double t14 = ex*ey2;
+  const double t15 = -4*ex;
+  const double t16 = ex*t5 + 5*ex3;
+  const double t17 = ex*ey4;
+  const double t18 = ex3*ey2;
+  dU[0] = -s2*(ez*t0 + t2*(-6*ex2 + 5*ex4 + ey2*t0 - ey2 - t1*(1 - t0) + 1) - t9*(-ez*t8*(-49*ex2 + 63*ex4 + 63*t3 - t7 + 4) + ez*(-85*ex2 + 105*ex4 - 15*ey2 + 105*t3 + 8) + t6*(35*ex4 + ey2*t4 - t4 - t5 + 4)));
+  dU[1] = -t8*(ez*t10 + t2*(t1*t10 - t10 + t11 + t12) - t9*(-21*s2*t13 + 7*t13 + t6*(-6*t10 + 7*t11 + 7*t12)));
+  dU[2] = s2*(-5*ex + t16 - t2*(5*ez*(-ex + ex3 + t14) - q*(t15 + t16)) + t9*(-56*ex + 160*ex3 - 105*ex5 + 15*s2*(8*ex - 28*ex3 + 21*ex5 - 28*t14 + 21*t17 + 42*t18) + 10*t1*(ex*t7 + 7*ex3 + t15) + 160*t14 - 105*t17 - 210*t18));
 }

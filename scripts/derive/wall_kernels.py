@@ -455,7 +455,8 @@ HEADER = """\
  *   - stresslet self term in shear gdot z x^: dU_x/(gdot h) = -(5/16)(a/h)^3
  *     + (1/4)(a/h)^5 - (5/48)(a/h)^7 (symbolic);
  *   - the code below (Horner form in s, q, e_z, shared subexpressions) = the
- *     unreduced expressions (random points, 30 digits, 1e-20).
+ *     unreduced expressions (random points, 30 digits, 1e-20);
+ *   - the unit-Exz kernel = the general one at E = Exz (symbolic).
  */
 #include "wall_kernels.h"
 
@@ -471,6 +472,13 @@ void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
                             const double E5[5], double dU[3]) {{
   const double Exx = E5[0], Eyy = E5[1], Exy = E5[2], Exz = E5[3], Eyz = E5[4];
 {st}
+}}
+
+/* The same for the unit strain Exz = Ezx = 1 (every other component 0): the only
+ * strain of the unidirectional flows v0_x(z), a fifth of the general kernel's
+ * work.  dU[3] = dU_i / (a Exz). */
+void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]) {{
+{stxz}
 }}
 """
 
@@ -501,13 +509,20 @@ def generate():
     Uh = [sp.Add(*[sp.horner(sp.Poly(u, *E5).coeff_monomial(Ec), *gens) * Ec for Ec in E5])
           for u in Ured]
     check_same(Mred + Ured, Mh + Uh)
+    # The unit-Exz kernel: the Exz coefficient of each component, checked against
+    # the general form at E5 = (0, 0, 0, 1, 0).
+    Uxz = [sp.horner(sp.Poly(u, *E5).coeff_monomial(Exz), *gens) for u in Ured]
+    unit = {Exx: 0, Eyy: 0, Exy: 0, Exz: 1, Eyz: 0}
+    check(all(sp.expand(Uxz[k] - Uh[k].subs(unit)) == 0 for k in range(3)),
+          "unit-Exz stresslet kernel = general kernel at E = Exz (symbolic)")
 
     if failures:
         return None
     bases = (ex, ey, ez, q, s)
     uf = c_body(Mh, "M", bases)
     st = c_body(Uh, "dU", bases)
-    return HEADER.format(ver=sp.__version__, uf=uf, st=st)
+    stxz = c_body(Uxz, "dU", bases)
+    return HEADER.format(ver=sp.__version__, uf=uf, st=st, stxz=stxz)
 
 
 def main():
