@@ -2,25 +2,8 @@
  * under the sanitizers, never in the plain run). */
 #include <string.h>
 #include <gsl/gsl_math.h>
-#include "fibtest.h"
 #include "fibflow.h"
-
-/* Build and validate a scene from "key=value" pairs (NULL-terminated). */
-static fib_scene *scene_of(const char *const *kv) {
-  fib_scene *s = fib_scene_alloc();
-  ck_assert_ptr_nonnull(s);
-  char msg[256], key[64], bad[64];
-  for (; *kv; kv++) {
-    const char *eq = strchr(*kv, '=');
-    ck_assert_ptr_nonnull(eq);
-    size_t n = (size_t)(eq - *kv);
-    memcpy(key, *kv, n);
-    key[n] = 0;
-    ck_assert_msg(fib_scene_set(s, key, eq + 1, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
-  }
-  ck_assert_msg(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg) == FIB_SUCCESS, "%s: %s", bad, msg);
-  return s;
-}
+#include "fibtest_scene.h"
 
 /* What the tests watch along a run. */
 typedef struct watch {
@@ -71,7 +54,7 @@ START_TEST(test_centreline_translates) {
   char rk[64];
   snprintf(rk, sizeof rk, "model.rung=%s", rung);
   const char *kv[] = {"fiber.z0=25", "run.t_end=400", "run.dt_out=20", rk, NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   watch w = {0};
   w.z0 = 25.0;
   fib_run *run = run_scene(s, &w);
@@ -94,7 +77,7 @@ END_TEST
 START_TEST(test_rpy_starts_to_rotate) {
   const char *kv_rpy[] = {"fiber.z0=15", "run.t_end=300", "run.dt_out=10", "model.rung=rpy", NULL};
   const char *kv_free[] = {"fiber.z0=15", "run.t_end=300", "run.dt_out=10", "model.rung=free", NULL};
-  fib_scene *s1 = scene_of(kv_rpy), *s2 = scene_of(kv_free);
+  fib_scene *s1 = fib_test_scene(kv_rpy), *s2 = fib_test_scene(kv_free);
   watch w1 = {0}, w2 = {0};
   w1.z0 = w2.z0 = 15.0;
   fib_run *r1 = run_scene(s1, &w1), *r2 = run_scene(s2, &w2);
@@ -115,7 +98,7 @@ START_TEST(test_stiff_fiber_tumbles_periodically) {
                       "fiber.N=5", "fiber.z0=0", "fiber.A=200", "fiber.k=2000",
                       "run.t_end=400", "run.dt_out=1", "run.rtol=1e-9", "run.atol=1e-11",
                       "run.max_flips=6", "model.rung=rpy", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   watch w = {0};
   fib_run *run = run_scene(s, &w);
   const fib_run_summary *sum = fib_run_get_summary(run);
@@ -166,7 +149,7 @@ static void series_free(series *S) {
 }
 
 static fib_run *run_series(const char *const *kv, series *S) {
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   int st = 0;
   char msg[256];
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);

@@ -2,24 +2,8 @@
  * end statuses. */
 #include <string.h>
 #include <gsl/gsl_math.h>
-#include "fibtest.h"
 #include "fibflow.h"
-
-static fib_scene *scene_of(const char *const *kv) {
-  fib_scene *s = fib_scene_alloc();
-  ck_assert_ptr_nonnull(s);
-  char msg[256], key[64], bad[64];
-  for (; *kv; kv++) {
-    const char *eq = strchr(*kv, '=');
-    size_t n = (size_t)(eq - *kv);
-    memcpy(key, *kv, n);
-    key[n] = 0;
-    ck_assert_msg(fib_scene_set(s, key, eq + 1, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
-  }
-  ck_assert_msg(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg) == FIB_SUCCESS, "%s: %s", bad,
-                msg);
-  return s;
-}
+#include "fibtest_scene.h"
 
 typedef struct { size_t n; double t[64], len[64]; double t_last; size_t frames; } rec;
 
@@ -60,7 +44,7 @@ static int run_rhs(double t, const double *y, double *f, void *ctx) {
 START_TEST(test_dimer_relaxes) {
   const char *kv[] = {"channel.walls=0", "flow.type=none", "model.rung=free", "fiber.N=2",
                       "fiber.k=3", "fiber.l0=1.0", "fiber.tilt=0.3", "fiber.azimuth=0.7", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   int st;
   char msg[256];
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
@@ -98,7 +82,7 @@ START_TEST(test_rest_stays) {
   snprintf(wk, sizeof wk, "channel.walls=%d", (T->caps & FIB_MOB_WALL2) ? 2 : (T->caps & FIB_MOB_WALL1) ? 1 : 0);
   const char *kv[] = {wk, "flow.type=none", rk, "fiber.N=6", "fiber.tilt=0.4",
                       "run.t_end=5", "run.dt_out=1", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   fib_run *run;
   rec r = {0};
   const fib_run_summary *sum = execute(&run, s, &r, NULL);
@@ -116,7 +100,7 @@ START_TEST(test_wall_contact) {
   const char *kv[] = {"channel.walls=1", "flow.type=shear", "flow.shear_rate=0.1", "model.rung=rpy",
                       "fiber.N=20", "fiber.z0=3", "fiber.tilt=-0.2", "run.t_end=2000",
                       "run.dt_out=10", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   fib_run *run;
   rec r = {0};
   const fib_run_summary *sum = execute(&run, s, &r, NULL);
@@ -133,7 +117,7 @@ END_TEST
 /* Budgets and the interrupt flag end runs with their own words. */
 START_TEST(test_budget_statuses) {
   const char *kv[] = {"run.max_steps=5", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   fib_run *run;
   rec r = {0};
   const fib_run_summary *sum = execute(&run, s, &r, NULL);
@@ -155,7 +139,7 @@ START_TEST(test_bead_overlap) {
   const char *kv[] = {"channel.walls=0", "flow.type=shear", "flow.shear_rate=1", "model.rung=free",
                       "fiber.N=3", "fiber.z0=0", "fiber.2.z0=0.6", "fiber.2.x0=-20",
                       "run.min_center_distance=0.9", "run.t_end=100", "run.dt_out=1", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   fib_run *run;
   rec r = {0};
   const fib_run_summary *sum = execute(&run, s, &r, NULL);
@@ -175,7 +159,7 @@ START_TEST(test_planar_dimension) {
   const char *const *cases[] = {kv_p, kv_off, kv_3d};
   const size_t dims[] = {2 * 7 + 1, 3 * 7 + 1, 3 * 7 + 1};
   for (int c = 0; c < 3; c++) {
-    fib_scene *s = scene_of(cases[c]);
+    fib_scene *s = fib_test_scene(cases[c]);
     int st;
     char msg[256];
     fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
@@ -200,7 +184,7 @@ END_TEST
 START_TEST(test_wall_repulsion_force) {
   const char *kv[] = {"fiber.N=2", "channel.h=10", "fiber.z0=5", "channel.repulsion=3",
                       "channel.repulsion_range=0.4", "fiber.A=0", NULL};
-  fib_scene *s = scene_of(kv);
+  fib_scene *s = fib_test_scene(kv);
   int st;
   char msg[256];
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
@@ -239,7 +223,7 @@ START_TEST(test_frozen_jacobian_free_rung) {
   const char *kv2[] = {"model.rung=free", "fiber.N=6", "fiber.tilt=0.2", "fiber.2.z0=30", NULL};
   const char *const *cases[] = {kv3, kv2};
   for (int c = 0; c < 2; c++) {
-    fib_scene *s = scene_of(cases[c]);
+    fib_scene *s = fib_test_scene(cases[c]);
     int st;
     char msg[256];
     fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
