@@ -81,6 +81,36 @@ def run_ids(f):
     return sorted(k for k in f["runs"] if is_run(f["runs"][k]))
 
 
+class open_runs:
+    """Every complete run of a single-run or sweep file, with its parameters:
+
+        with fh.open_runs("out/paper/position.h5") as runs:
+            for run, params in runs:
+                t, z = fh.observable(run, "z_mid", fiber=1)
+                print(params["fiber.z0"], z[-1])
+
+    A context manager: the file stays open inside the ``with`` block.  Runs of a
+    sweep file that are not marked complete (killed or interrupted) are left out.
+    """
+
+    def __init__(self, path):
+        self.file = h5py.File(path, "r")
+        ids = run_ids(self.file)
+        if ids:
+            groups = [self.file["runs"][i] for i in ids]
+            groups = [g for g in groups if int(decode(g.attrs.get("complete", 0)) or 0)]
+        else:
+            groups = [open_run(self.file)]
+        self.runs = [(g, parameters(g)) for g in groups]
+
+    def __enter__(self):
+        return self.runs
+
+    def __exit__(self, *exc):
+        self.file.close()
+        return False
+
+
 def text(group, name):
     """A text stored as attribute or as scalar string dataset (see module doc)."""
     if name in group.attrs:
