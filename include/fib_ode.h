@@ -32,6 +32,9 @@ typedef struct fib_ode_problem {
   /* Row-major J[i*dim + j] = df_i/dy_j.  NULL: forward differences. */
   int (*jac)(double t, const double *y, double *J, void *ctx);
   size_t n_events;                         /* number of event functions */
+  /* Events are changes of side of g_k (last non-zero sign); g_k = 0 counts
+   * as no side, so a function that stays at 0 never fires and one that
+   * touches 0 and returns does not fire. */
   void (*events)(double t, const double *y, double *g, void *ctx); /* g[n_events] */
   void *ctx;
   int autonomous;                          /* 1: f does not depend on t (df/dt = 0 for bsimp) */

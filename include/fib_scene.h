@@ -115,9 +115,9 @@ int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v);
 /* The key table: NULL-terminated (key == NULL) array, static storage. */
 const fib_scene_keyinfo *fib_scene_keys(void);
 
-/* 1 when every initial bead lies in the plane y = 0 (every fiber has y0 = 0 and
- * azimuth = 0): with flows along x and walls normal to z the motion then stays
- * in that plane (y -> -y symmetry). */
+/* 1 when every initial bead lies exactly in the plane y = 0 (y0 = 0 and azimuth
+ * 0 or pi for every fiber, or a vertical fiber): with flows along x and walls
+ * normal to z the motion then stays in that plane (y -> -y symmetry). */
 int fib_scene_is_planar(const fib_scene *s);
 
 /* Total beads of all fibers, and the first global bead index of fiber f. */

@@ -22,15 +22,15 @@
 #include "mobility_internal.h"
 #include "wall_kernels.h"
 
-/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n]. */
-size_t fib_wall_work_size(size_t n) { return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n) * sizeof(double); }
+/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n] Ep[9n]. */
+size_t fib_wall_work_size(size_t n) { return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n + 9 * n) * sizeof(double); }
 
-typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E; } wall_view;
+typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E, *Ep; } wall_view;
 
 static wall_view view(const fib_mobility *m) {
   double *w = m->work;
   size_t n = m->n;
-  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n};
+  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n, w + 22 * n};
   return v;
 }
 
@@ -134,7 +134,16 @@ int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U)
     xz_only &= E[0] == 0.0 && E[1] == 0.0 && E[3] == 0.0 && E[4] == 0.0 && E[5] == 0.0 &&
                E[7] == 0.0 && E[8] == 0.0 && E[2] == E[6];
   }
-  fib_rpy_stresslet_pairs(m, r, v.E, U);
+  /* The free-space stresslet pairs get the same clamping and damping as the
+   * wall terms: sum_j b_i b_j K(x~_i - x~_j) E_j, with b_j folded into E_j and
+   * b_i applied to the sum (through the scratch Ut), so that a bead's whole
+   * velocity relative to the flow vanishes as its centre reaches the wall. */
+  for (size_t j = 0; j < n; j++)
+    for (int p = 0; p < 9; p++) v.Ep[9 * j + (size_t)p] = v.b[j] * v.E[9 * j + (size_t)p];
+  memset(v.Ut, 0, 3 * n * sizeof *v.Ut);
+  fib_rpy_stresslet_pairs(m, v.xt, v.Ep, v.Ut);
+  for (size_t i = 0; i < n; i++)
+    for (int p = 0; p < 3; p++) U[3 * i + p] += v.b[i] * v.Ut[3 * i + p];
   for (size_t j = 0; j < n; j++) {
     const double *Ej = v.E + 9 * j;
     double PEP[9];

@@ -62,6 +62,7 @@ typedef struct ode_work {
   double *root_t, *root_y;       /* located roots of one step [n_events], states [n_events*dim] */
   int *root_dir;
   size_t *root_k;
+  int *side;                     /* last non-zero sign of each event function */
 } ode_work;
 
 static int wrap_rhs(double t, const double y[], double f[], void *params) {
@@ -194,7 +195,7 @@ static void free_work(ode_work *w) {
   free(w->fd_f0); free(w->fd_f1); free(w->fd_y);
   free(w->y_prev); free(w->y_lo); free(w->y_mid);
   free(w->g_prev); free(w->g_now); free(w->g_tmp);
-  free(w->root_t); free(w->root_y); free(w->root_dir); free(w->root_k);
+  free(w->root_t); free(w->root_y); free(w->root_dir); free(w->root_k); free(w->side);
 }
 
 int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_hooks *hk,
@@ -227,13 +228,14 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
   w.root_y = malloc(nev * dim * sizeof(double));
   w.root_dir = malloc(nev * sizeof(int));
   w.root_k = malloc(nev * sizeof(size_t));
+  w.side = calloc(nev, sizeof(int));
   gsl_odeiv2_system sys = {wrap_rhs, wrap_jac, dim, &w};
   double span = fmin(o->dt_out, o->t_end - o->t0);
   double h = o->h0 > 0.0 ? o->h0 : 1e-3 * span;
   gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, T, h, o->atol, o->rtol);
   gsl_odeiv2_driver *ed = ne ? gsl_odeiv2_driver_alloc_y_new(&sys, T, h, o->atol, o->rtol) : NULL;
   if (!w.fd_f0 || !w.fd_f1 || !w.fd_y || !w.y_prev || !w.y_lo || !w.y_mid || !w.g_prev ||
-      !w.g_now || !w.g_tmp || !w.root_t || !w.root_y || !w.root_dir || !w.root_k || !d ||
+      !w.g_now || !w.g_tmp || !w.root_t || !w.root_y || !w.root_dir || !w.root_k || !w.side || !d ||
       (ne && !ed)) {
     free_work(&w);
     if (d) gsl_odeiv2_driver_free(d);
@@ -252,7 +254,10 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
   unsigned tiny_steps = 0;
   int out_done = 0; /* has the current t been delivered as output? */
 
-  if (ne) p->events(t, y, w.g_prev, p->ctx);
+  if (ne) {
+    p->events(t, y, w.g_prev, p->ctx);
+    for (size_t k = 0; k < ne; k++) w.side[k] = sign_of(w.g_prev[k]);
+  }
   if (hk && hk->on_output) end = hk->on_output(t, y, hk->ctx);
   out_done = 1;
 
@@ -311,18 +316,30 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
       p->events(t, y, w.g_now, p->ctx);
       size_t nr = 0;
       for (size_t k = 0; k < ne; k++) {
+        /* An event is a change of side: g = 0 (no side) in between does not
+         * count twice, and g that stays 0 never counts (hysteresis on the last
+         * non-zero sign). */
         int sp = sign_of(w.g_prev[k]), sn = sign_of(w.g_now[k]);
-        if (sp == 0 || sp == sn) continue;
+        if (sn != 0 && w.side[k] == 0) w.side[k] = sn;
+        if (sn == 0 || w.side[k] == 0 || sn == w.side[k]) continue;
         double tr;
-        int ls = locate(&w, ed, h, k, t_prev, w.y_prev, w.g_prev[k], t, y, w.g_now[k], tol_ev, &tr,
-                        w.root_y + nr * dim);
-        if (ls != GSL_SUCCESS) {
-          end = end_of_gsl(ls, t_prev, det, dlen);
-          break;
+        if (sp == 0) {
+          /* it left the zero band on the other side within this step: the
+           * crossing is where it was last at zero, the step's start */
+          tr = t_prev;
+          memcpy(w.root_y + nr * dim, w.y_prev, dim * sizeof *y);
+        } else {
+          int ls = locate(&w, ed, h, k, t_prev, w.y_prev, w.g_prev[k], t, y, w.g_now[k], tol_ev, &tr,
+                          w.root_y + nr * dim);
+          if (ls != GSL_SUCCESS) {
+            end = end_of_gsl(ls, t_prev, det, dlen);
+            break;
+          }
         }
         w.root_t[nr] = tr;
-        w.root_dir[nr] = sp < 0 ? 1 : -1;
+        w.root_dir[nr] = sn > 0 ? 1 : -1;
         w.root_k[nr] = k;
+        w.side[k] = sn;
         nr++;
       }
       if (end != FIB_END_NONE) break;

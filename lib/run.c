@@ -365,7 +365,13 @@ static void ode_events(double t, const double *y, double *g, void *ctx) {
   (void)t;
   fib_run *run = ctx;
   const double *r = positions(run, y, run->r3h);
-  for (size_t f = 0; f < run->nf; f++) g[f] = fib_diag_dx(run->scene, f, r);
+  /* dx within 1e-9 L0 of 0 is rounding, not a flip (a vertical fiber on the
+   * centreline keeps dx = 0 by symmetry up to 1e-15): report it as exactly 0,
+   * which fib_ode's events treat as "no side". */
+  for (size_t f = 0; f < run->nf; f++) {
+    double dx = fib_diag_dx(run->scene, f, r), L0 = (double)(run->fib[f].n - 1) * run->fib[f].l0 + 1.0;
+    g[f] = fabs(dx) < 1e-9 * L0 ? 0.0 : dx;
+  }
 }
 
 /* Global bead b -> (fiber, bead within fiber), both 1-based, for messages. */

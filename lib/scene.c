@@ -519,12 +519,19 @@ size_t fib_scene_first_bead(const fib_scene *s, size_t f) {
 
 /* Bead i (0-based) of a fiber: centre + s_i e, s_i = (i + 1 - (N + 1)/2) l0,
  * e = (cos tilt cos az, cos tilt sin az, sin tilt) (physics.md section 10). */
+/* cos and sin of angles that are multiples of pi/2 up to rounding (tilt = pi/2
+ * gives cos = 6e-17) are exactly 0: the residue would break the scene's
+ * symmetries (a vertical fiber's dx would flicker around 0 and count as flips)
+ * and defeats GSL bsimp's relative runaway test on coordinates that should be 0. */
+static double trig_clean(double v) { return fabs(v) < 1e-15 ? 0.0 : v; }
+
 static void bead_position(const fib_fiber_spec *fs, long i, double r[3]) {
   double si = ((double)i - 0.5 * (double)(fs->N - 1)) * fs->l0;
-  double ct = cos(fs->tilt);
-  r[0] = fs->x0 + si * ct * cos(fs->azimuth);
-  r[1] = fs->y0 + si * ct * sin(fs->azimuth);
-  r[2] = fs->z0 + si * sin(fs->tilt);
+  double ct = trig_clean(cos(fs->tilt)), st = trig_clean(sin(fs->tilt));
+  double ca = trig_clean(cos(fs->azimuth)), sa = trig_clean(sin(fs->azimuth));
+  r[0] = fs->x0 + si * ct * ca;
+  r[1] = fs->y0 + si * ct * sa;
+  r[2] = fs->z0 + si * st;
 }
 
 void fib_scene_initial_positions(const fib_scene *s, double *r) {
@@ -735,6 +742,10 @@ int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v) {
 
 int fib_scene_is_planar(const fib_scene *s) {
   for (size_t f = 0; f < s->n_fibers; f++)
-    if (s->fiber[f].y0 != 0.0 || s->fiber[f].azimuth != 0.0) return 0;
+    for (long i = 0; i < s->fiber[f].N; i++) {
+      double r[3];
+      bead_position(&s->fiber[f], i, r);
+      if (r[1] != 0.0) return 0;
+    }
   return 1;
 }
