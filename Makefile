@@ -3,7 +3,7 @@
 #   make demo        run the embedded default scene -> out/demo.h5
 #   make check       build and run every suite (unit, physics, CLI, scripts)
 #   make deps        install missing Debian/pip packages (as root) or print the command
-#   make all         libfibflow.a, libfibflow.so, fibflow
+#   make all         libfibflow.a, libfibflow.so, fibflow, fibflow-sweep
 #   make install     PREFIX=/usr/local DESTDIR=  (library, headers, fibflow.pc, program)
 #   make valgrind    unit suites under valgrind
 #   make clean
@@ -32,6 +32,7 @@ endif
 BUILD    ?= build/$(CONFIG)
 # The one place scripts and tests find the program.
 FIBFLOW  := $(BUILD)/fibflow
+FIBFLOW_SWEEP := $(BUILD)/fibflow-sweep
 
 CC       ?= cc
 PYTHON   ?= python3
@@ -69,7 +70,7 @@ SHARED   := $(BUILD)/libfibflow.so.$(VERSION)
 .DEFAULT_GOAL := all
 .SECONDARY:
 
-all: $(STATIC) $(SHARED) $(FIBFLOW)
+all: $(STATIC) $(SHARED) $(FIBFLOW) $(FIBFLOW_SWEEP)
 
 # Rebuild everything when the compiler or flags change (one stamp per build dir).
 FLAGS_NOW := $(CC) $(OPTFLAGS) $(WARN) $(CFLAGS) $(CPPFLAGS) $(LDFLAGS)
@@ -104,11 +105,20 @@ $(FIBFLOW): $(BUILD)/driver/fibflow.o $(DRV_OBJ) $(STATIC)
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(STATIC)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) -lm
 
+# The sweep program: MPI lives only here (mpi.h comes with hdf5-openmpi's cflags).
+SWEEP_OBJ := $(BUILD)/driver/sweep.o
+$(FIBFLOW_SWEEP): $(BUILD)/driver/fibflow_sweep.o $(SWEEP_OBJ) $(DRV_OBJ) $(STATIC)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_DRV) $(shell pkg-config --libs ompi-c) -lm
+
+# The sweep-expansion test links the MPI-free sweep module and the INI reader.
+$(BUILD)/tests/check_sweep: $(BUILD)/tests/check_sweep.o $(SWEEP_OBJ) $(DRV_OBJ) $(STATIC)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
+
 # The INI-reader test links the driver module it tests.
 $(BUILD)/tests/check_scene_ini: $(BUILD)/tests/check_scene_ini.o $(DRV_OBJ) $(STATIC)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
 
-tests: $(TESTS) $(FIBFLOW)
+tests: $(TESTS) $(FIBFLOW) $(FIBFLOW_SWEEP)
 
 # Benchmarks (measurements, not tests): results under out/bench/.
 $(BUILD)/bench/%: $(BUILD)/tests/%.o $(STATIC)
@@ -121,6 +131,9 @@ bench:
 	@mkdir -p out/bench
 	@echo "machine: $$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $$(nproc) cores"
 	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_velocity | tee out/bench/velocity.csv
+	@# The speed/accuracy trade (about 15 min; one progress line per run on stderr).
+	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_trade --out=out/bench/trade.csv
+	$(PYTHON) scripts/bench_trade.py out/bench/trade.csv --out-dir out/bench
 
 # check: install what is missing first, then build and run every suite.
 check:
@@ -129,7 +142,7 @@ check:
 
 # Under SANITIZE=1 the long physics cases (tag "long") are skipped; the plain run skips nothing.
 check-run: tests
-	@FIBFLOW=$(FIBFLOW) BUILD=$(BUILD) SANITIZE=$(SANITIZE) PYTHON=$(PYTHON) \
+	@FIBFLOW=$(FIBFLOW) FIBFLOW_SWEEP=$(FIBFLOW_SWEEP) BUILD=$(BUILD) SANITIZE=$(SANITIZE) PYTHON=$(PYTHON) \
 	  sh tests/run-suites $(TESTS)
 
 demo:
@@ -168,15 +181,28 @@ install: all
 	install -m 644 include/fib*.h $(DESTDIR)$(INCDIR)/
 	install -m 644 $(BUILD)/fibflow.pc $(DESTDIR)$(PKGCONFIGDIR)/
 	install -m 755 $(FIBFLOW) $(DESTDIR)$(BINDIR)/
+	install -m 755 $(FIBFLOW_SWEEP) $(DESTDIR)$(BINDIR)/
 
 uninstall:
 	rm -f $(DESTDIR)$(LIBDIR)/libfibflow.a $(DESTDIR)$(LIBDIR)/libfibflow.so \
 	  $(DESTDIR)$(LIBDIR)/libfibflow.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libfibflow.so.$(VERSION) \
-	  $(DESTDIR)$(PKGCONFIGDIR)/fibflow.pc $(DESTDIR)$(BINDIR)/fibflow
+	  $(DESTDIR)$(PKGCONFIGDIR)/fibflow.pc $(DESTDIR)$(BINDIR)/fibflow \
+	  $(DESTDIR)$(BINDIR)/fibflow-sweep
 	rm -f $(addprefix $(DESTDIR)$(INCDIR)/,$(notdir $(wildcard include/fib*.h)))
 
 clean:
 	rm -rf build out
 
 -include $(LIB_OBJ:.o=.d) $(PIC_OBJ:.o=.d) $(DRV_OBJ:.o=.d) $(BUILD)/driver/fibflow.d \
-  $(TESTS:=.d)
+  $(TESTS:=.d) $(BUILD)/driver/fibflow_sweep.d $(SWEEP_OBJ:.o=.d)
+
+# The seed study's figures: `make paper` (full series) and `make paper-quick`
+# (fewer, shorter runs through the same pipeline).  RUNG selects the rung,
+# PAPER_NP the number of MPI ranks.
+RUNG     ?= rpy-wall2
+PAPER_NP ?= 2
+.PHONY: paper paper-quick
+paper paper-quick:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory all
+	@sh scripts/paper.sh $(if $(filter paper-quick,$@),quick,full) $(RUNG) $(PAPER_NP) $(BUILD)/fibflow-sweep

@@ -6,7 +6,7 @@
 #include "mobility_internal.h"
 
 extern const fib_mobility_type fib_mobility_free_draining, fib_mobility_rpy, fib_mobility_rpy_wall1,
-    fib_mobility_rpy_wall2;
+    fib_mobility_rpy_wall2, fib_mobility_lub;
 
 /* Cheapest first; adding a rung adds one line here (style.md). */
 const fib_mobility_type *const fib_mobility_registry[] = {
@@ -14,6 +14,7 @@ const fib_mobility_type *const fib_mobility_registry[] = {
     &fib_mobility_rpy,
     &fib_mobility_rpy_wall1,
     &fib_mobility_rpy_wall2,
+    &fib_mobility_lub,
     NULL,
 };
 

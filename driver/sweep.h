@@ -1,0 +1,123 @@
+/* sweep.h -- sweep files: [sweep] and [sweep.zip] expanded into validated runs.
+ *
+ * Not library API, and free of MPI (so it is unit-tested in tests/check_sweep.c):
+ * fibflow-sweep reads a sweep file with scene_ini (the base scene: the same
+ * keys as fibflow) plus two sections registered here (physics.md section 10):
+ *
+ *   [sweep]              each key a scene key, each value a comma-separated list
+ *   fiber.z0 = 5, 10, 15
+ *   fiber.A  = 0.25, 0.5, 1
+ *   fiber.k  = 2.5, 5, 10
+ *   [sweep.zip]          keys whose lists vary together (equal lengths)
+ *   keys = fiber.A, fiber.k
+ *
+ * The runs are the Cartesian product of the lists, the zipped keys counting as
+ * one factor placed where the first of them stands in [sweep].  Run (row)
+ * numbers follow nested loops in file order: the first factor varies slowest.
+ * Every run is the base scene with its values set through fib_scene_set and
+ * passes fib_scene_validate and fib_run_alloc before any run starts.
+ *
+ * A run's id is the 64-bit FNV-1a hash of its resolved parameters (every key of
+ * fib_scene_value_at except output.file, "key=value\n", reals as %.17g,
+ * model.rung as resolved), printed as 16 lowercase hex digits: the same on
+ * every rank, every run of the program and whatever the dispatch order.  Two
+ * runs that resolve to the same scene are an error (the id names the scene).
+ *
+ * Errors are one line in the caller's buffer, in scene_ini's forms
+ * ("FILE:LINE: KEY = VALUE: reason"); nothing here prints or exits.
+ */
+#ifndef SWEEP_H
+#define SWEEP_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "fib_scene.h"
+#include "scene_ini.h"
+
+#define SWEEP_ID_LEN 17          /* 16 hex digits + NUL */
+#define SWEEP_RUNS_MAX 1000000   /* more is almost certainly a typo */
+#define SWEEP_FNV_OFFSET 0xcbf29ce484222325ULL
+#define SWEEP_EQUIV_MAX 64
+
+typedef struct sweep sweep;
+
+/* An empty sweep (no keys: one run).  NULL when out of memory. */
+sweep *sweep_alloc(void);
+
+/* Free; NULL does nothing. */
+void sweep_free(sweep *sw);
+
+/* Register [sweep] and [sweep.zip] with the reader (before reading the file).
+ * Their keys are checked as they are read: [sweep] keys must be scene keys
+ * (not output.file) with non-empty comma-separated lists whose every item
+ * fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
+ * list of at least two distinct names.  FIB_SUCCESS, FIB_EINVAL, FIB_ENOMEM. */
+int sweep_attach(sweep *sw, scene_ini *ini);
+
+/* After the file is read: check the zip group (every name a key of [sweep],
+ * equal list lengths), expand the product over the base scene of ini, validate
+ * every run (errors say where the offending key was given and which run),
+ * compute ids and refuse duplicate runs.  `file` names the sweep file in
+ * messages.  Statuses: FIB_SUCCESS, FIB_EKEY, FIB_EVALUE, FIB_ERANGE,
+ * FIB_EGEOMETRY, FIB_ENAME, FIB_EREFUSED, FIB_ENOMEM. */
+int sweep_expand(sweep *sw, const scene_ini *ini, const char *file, char *msg, size_t len);
+
+/* Number of runs (after sweep_expand). */
+size_t sweep_runs(const sweep *sw);
+
+/* Swept keys in [sweep] order, and whether key k is zipped. */
+size_t sweep_keys(const sweep *sw);
+const char *sweep_key(const sweep *sw, size_t k);
+int sweep_key_zipped(const sweep *sw, size_t k);
+
+/* The text of key k's value in run `run`, as given in the file. */
+const char *sweep_item(const sweep *sw, size_t run, size_t k);
+
+/* The validated scene of run `run` (owned by the sweep). */
+const fib_scene *sweep_scene(const sweep *sw, size_t run);
+
+/* The run's id: 16 hex digits (owned by the sweep). */
+const char *sweep_id(const sweep *sw, size_t run);
+
+/* Expected cost (arbitrary units): t_end x flow speed x beads^2, for
+ * scheduling the longest runs first. */
+double sweep_cost(const sweep *sw, size_t run);
+
+/* order[sweep_runs] (overwritten): run numbers by decreasing expected cost,
+ * ties in run order. */
+void sweep_order(const sweep *sw, size_t *order);
+
+/* "fiber.z0 = 5, fiber.N = 10" (the run's swept values as given; "" without
+ * keys), truncated to len.  Returns buf. */
+char *sweep_point_text(const sweep *sw, size_t run, char *buf, size_t len);
+
+/* FNV-1a (64 bit) of n bytes, continuing from h (start with SWEEP_FNV_OFFSET). */
+uint64_t sweep_fnv1a(uint64_t h, const void *data, size_t n);
+
+/* h as 16 lowercase hex digits. */
+void sweep_hex(uint64_t h, char out[SWEEP_ID_LEN]);
+
+/* The resolved parameters of a validated scene as text, "key=value\n" per key
+ * of fib_scene_value_at but output.file (malloc'd; NULL when out of memory). */
+char *sweep_resolved_text(const fib_scene *s);
+
+/* One resolved key of a scene by its --set name: 1 and *v, else 0. */
+int sweep_value(const fib_scene *s, const char *key, fib_scene_value *v);
+
+/* The equivalent vm = 1 values of a scene run at flow.vm = alpha > 0
+ * (physics.md section 1): velocities (flow.vm, flow.shear_rate) and forces
+ * (fiber.k, fiber.A, channel.repulsion, and fiber.K.*) divided by alpha, times
+ * (run.t_end, run.dt_out) multiplied by alpha, chosen by the keys' units.
+ * Keys are "equivalent.<key>".  Returns the number written to eq[0..max), 0
+ * when vm <= 0 (no equivalent). */
+typedef struct sweep_equiv {
+  char key[80];
+  double x;
+} sweep_equiv;
+size_t sweep_equivalent(const fib_scene *s, sweep_equiv *eq, size_t max);
+
+/* A validated copy of s with its equivalent vm = 1 values set (for tests and
+ * users who want to run the equivalent scene).  NULL on failure. */
+fib_scene *sweep_equivalent_scene(const fib_scene *s);
+
+#endif

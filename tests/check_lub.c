@@ -1,0 +1,1102 @@
+/* check_lub.c -- the lubrication-corrected rung `lub` (lib/mobility_lub.c) and its
+ * parts: the exact two-sphere and sphere-wall resistance functions
+ * (lib/lub_functions.c, data lib/lub_tables.c), the far-field FT grand mobility
+ * with rotations (lib/lub_farfield.c) and the rung itself.  Each test names its
+ * oracle.  Units: a = 0.5, eta = 1/pi, so 6 pi eta a = 3, 4 pi eta a^2 = 1,
+ * 8 pi eta a^3 = 1 (physics.md 1). */
+#include <lapacke.h>
+#include <string.h>
+#include "fibtest.h"
+#include "fibtest_scene.h"
+#include "fibflow.h"
+#include "lub_farfield.h"
+#include "lub_functions.h"
+#include "lub_rung.h"
+#include "rpy_kernels.h"
+#include "wall_kernels.h"
+
+static const double a = FIB_BEAD_RADIUS;
+static const double cA = 3.0, cB = 1.0, cC = 1.0; /* 6 pi eta a, 4 pi eta a^2, 8 pi eta a^3 */
+
+#define NMAX 12
+#define GMAX (6 * NMAX)
+
+/* ---- helpers ---- */
+
+static fib_mobility *lub(size_t n, long walls, double h, const fib_flow *fl) {
+  fib_flow none = {&fib_flow_none, 0, 0, h};
+  fib_mobility *m = fib_mobility_alloc(&fib_mobility_lub, n, walls, h, fl ? fl : &none);
+  ck_assert_ptr_nonnull(m);
+  return m;
+}
+
+static fib_mobility *far_rung(size_t n, long walls, double h, const fib_flow *fl) {
+  fib_flow none = {&fib_flow_none, 0, 0, h};
+  fib_mobility *m = fib_mobility_alloc(fib_lub_far_type(walls), n, walls, h, fl ? fl : &none);
+  ck_assert_ptr_nonnull(m);
+  return m;
+}
+
+static double maxabs(const double *x, size_t k) {
+  double s = 0.0;
+  for (size_t i = 0; i < k; i++) s = fmax(s, fabs(x[i]));
+  return s;
+}
+
+/* In-place inverse of the symmetric positive definite d x d matrix A (Cholesky,
+ * LAPACK column-major), both triangles filled. */
+static void spd_inverse(double *A, size_t d) {
+  ck_assert_int_eq(LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'L', (lapack_int)d, A, (lapack_int)d), 0);
+  ck_assert_int_eq(LAPACKE_dpotri(LAPACK_COL_MAJOR, 'L', (lapack_int)d, A, (lapack_int)d), 0);
+  for (size_t j = 0; j < d; j++)
+    for (size_t i = j + 1; i < d; i++) A[j + i * d] = A[i + j * d];
+}
+
+/* Grand mobility G = R^-1 of the rung at r (6n x 6n, order Omega, U). */
+static void grand_mobility(const fib_mobility *m, const double *r, double *G) {
+  ck_assert_int_eq(fib_lub_resistance(m, r, G), FIB_SUCCESS);
+  spd_inverse(G, 6 * m->n);
+}
+
+/* Index of Omega_i (rot = 1) or U_i (rot = 0), component p, in the grand matrices. */
+static size_t gidx(size_t n, size_t i, int rot, int p) { return (rot ? 0 : 3 * n) + 3 * i + (size_t)p; }
+
+/* Smallest eigenvalue of the symmetric d x d matrix A (column-major). */
+static double min_eigenvalue(const double *A, size_t d) {
+  static double C[GMAX * GMAX], w[GMAX];
+  memcpy(C, A, d * d * sizeof *C);
+  ck_assert_int_eq(LAPACKE_dsyev(LAPACK_COL_MAJOR, 'N', 'L', (lapack_int)d, C, (lapack_int)d, w), 0);
+  return w[0];
+}
+
+/* ---- independent series (oracles for the tabulated functions) ---- */
+
+/* X11A +- X12A: Stimson & Jeffery (1926) spheres moving together and Brenner's
+ * (1961) free-surface problem = spheres approaching (hydro-reference 5.2). */
+static void bispherical_xa(double s, double *x11, double *x12) {
+  double al = acosh(s / 2.0), sj = 0.0, fs = 0.0, sa = sinh(al), s2a = sinh(2.0 * al);
+  int N = (int)(40.0 / al) + 20;
+  for (int n = 1; n <= N; n++) {
+    double k = 2.0 * n + 1.0, c = n * (n + 1.0) / ((2.0 * n - 1.0) * (2.0 * n + 3.0));
+    double sh = sinh(k * al / 2.0), ch = cosh(k * al / 2.0);
+    sj += c * (1.0 - (4.0 * sh * sh - k * k * sa * sa) / (2.0 * sinh(k * al) + k * s2a));
+    fs += c * ((4.0 * ch * ch + k * k * sa * sa) / (2.0 * sinh(k * al) - k * s2a) - 1.0);
+  }
+  double lsj = 4.0 / 3.0 * sa * sj, lfs = 4.0 / 3.0 * sa * fs;
+  *x11 = 0.5 * (lsj + lfs);
+  *x12 = 0.5 * (lsj - lfs);
+}
+
+/* Jeffery (1915): X11C -+ X12C = sinh^3 alpha sum_n (+-1)^(n+1) csch^3(n alpha). */
+static void jeffery_xc(double s, double *x11, double *x12) {
+  double al = acosh(s / 2.0), co = 0.0, alt = 0.0;
+  int N = (int)(40.0 / al) + 20;
+  for (int n = 1; n <= N; n++) {
+    double c = 1.0 / sinh(n * al);
+    c = c * c * c;
+    co += c;
+    alt += (n % 2 ? c : -c);
+  }
+  double s3 = pow(sinh(al), 3.0);
+  *x11 = 0.5 * s3 * (co + alt);
+  *x12 = 0.5 * s3 * (alt - co);
+}
+
+/* Brenner (1961) perpendicular drag factor at centre height h/a (hydro-reference
+ * 4.1), the bracket written as (num - den)/den without cancellation. */
+static double brenner_perp(double h) {
+  double al = acosh(h), sa = sinh(al), sum = 0.0;
+  int N = (int)(30.0 / al) + 20;
+  for (int n = 1; n <= N; n++) {
+    double k = 2.0 * n + 1.0, sh = sinh(k * al / 2.0);
+    double nmd = 2.0 * (1.0 - exp(-k * al)) + k * sinh(2.0 * al) + k * k * sa * sa;
+    double den = (2.0 * sh - k * sa) * (2.0 * sh + k * sa);
+    sum += n * (n + 1.0) / ((2.0 * n - 1.0) * (2.0 * n + 3.0)) * nmd / den;
+  }
+  return 4.0 / 3.0 * sa * sum;
+}
+
+/* ---- the functions ---- */
+
+/* hydro-reference 5.3, resistance functions (X11A X12A Y11A Y12A Y11B Y12B X11C X12C
+ * Y11C Y12C), and mobility functions (x11a ... y12c) of equal spheres; their
+ * uncertainty is <= 2e-5 at s <= 2.01 for the y and c functions, <= 1e-7 otherwise. */
+static const double S_TAB[] = {2.001, 2.01, 2.1, 2.5, 3, 4, 6, 10};
+#define N_TAB (sizeof S_TAB / sizeof S_TAB[0])
+static const double RES_TAB[N_TAB][10] = {
+    {252.549916, -251.904716, 2.14973, -1.42498, -1.48913, 1.72628, 1.051013, -0.149366, 2.08595, 0.31836},
+    {27.034008, -26.388286, 1.766961, -1.041439, -0.920981, 1.156777, 1.046775, -0.144195, 1.635064, 0.205549},
+    {4.032099, -3.381199, 1.393006, -0.659875, -0.394506, 0.617144, 1.028307, -0.116830, 1.233028, 0.101740},
+    {1.722667, -1.049752, 1.164865, -0.401079, -0.124149, 0.297031, 1.007016, -0.064847, 1.052738, 0.041715},
+    {1.368480, -0.670175, 1.092102, -0.297176, -0.056746, 0.185388, 1.001959, -0.037145, 1.017986, 0.021665},
+    {1.169470, -0.427212, 1.043303, -0.204477, -0.020331, 0.098152, 1.000296, -0.015631, 1.004226, 0.008458},
+    {1.067438, -0.262716, 1.017109, -0.129573, -0.005517, 0.042399, 1.000023, -0.004630, 1.000681, 0.002392},
+    {1.023101, -0.152500, 1.005810, -0.075945, -0.001147, 0.015088, 1.000001, -0.001000, 1.000080, 0.000506},
+};
+static const double MOB_TAB[N_TAB][10] = {
+    {0.7759452, 0.7739629, 0.93364, 0.46664, 0.07278, -0.13540, 0.9710762, 0.1380055, 0.63424, 0.06009},
+    {0.7836863, 0.7649675, 0.948419, 0.454977, 0.054255, -0.131418, 0.9737937, 0.1341416, 0.732579, 0.020313},
+    {0.8356134, 0.7007206, 0.9740645, 0.4176736, 0.0246345, -0.1159325, 0.9851886, 0.1119307, 0.8788242, -0.0230914},
+    {0.9233833, 0.5626874, 0.9938963, 0.3324838, 0.0046209, -0.0802232, 0.9971682, 0.0642127, 0.9741872, -0.0278383},
+    {0.9612797, 0.4707602, 0.9982367, 0.2685653, 0.0010625, -0.0555843, 0.9994183, 0.0370512, 0.9928935, -0.0178387},
+    {0.9867694, 0.3604706, 0.9997163, 0.1953140, 0.0001202, -0.0312514, 0.9999478, 0.0156252, 0.9989144, -0.0077688},
+    {0.9972292, 0.2454363, 0.9999764, 0.1273148, 6.3e-6, -0.0138889, 0.9999981, 0.0046296, 0.9999135, -0.0023138},
+    {0.9996306, 0.1490019, 0.9999989, 0.0755000, 2e-7, -0.0050000, 1.0000000, 0.0010000, 0.9999962, -0.0005000},
+};
+static const char *const FN[10] = {"x11a/A", "x12a/A", "y11a/A", "y12a/A", "y11b/B", "y12b/B",
+                                   "x11c/C", "x12c/C", "y11c/C", "y12c/C"};
+
+/* Oracle: the table of hydro-reference 5.3 (cross-validated there by bispherical
+ * series and Wilson's independent code): resistance functions within the table's
+ * uncertainty plus the series truncation, 2e-5 at s <= 2.01, 1e-6 beyond. */
+START_TEST(test_pair_functions_table) {
+  for (size_t k = 0; k < N_TAB; k++) {
+    double X[FIB_LUB_PAIR_N], x[FIB_LUB_PAIR_N];
+    fib_lub_pair_exact(S_TAB[k] - 2.0, X);
+    double tol = S_TAB[k] <= 2.01 ? 2e-5 : 1e-6;
+    for (int f = 0; f < 10; f++)
+      ck_assert_msg(fabs(X[f] - RES_TAB[k][f]) <= tol, "s=%g X%s = %.8f, table %.8f", S_TAB[k], FN[f],
+                    X[f], RES_TAB[k][f]);
+    /* and the FT two-body inversion (hydro-reference 5.1) gives the mobility table */
+    ck_assert_int_eq(fib_lub_pair_invert(X, x, 0), FIB_SUCCESS);
+    for (int f = 0; f < 10; f++)
+      ck_assert_msg(fabs(x[f] - MOB_TAB[k][f]) <= tol, "s=%g x%s = %.8f, table %.8f", S_TAB[k], FN[f],
+                    x[f], MOB_TAB[k][f]);
+  }
+}
+END_TEST
+
+/* Oracle: the exact bispherical X^A (Stimson & Jeffery 1926, Brenner 1961) and
+ * Jeffery's X^C sums, evaluated here independently of the tables. */
+START_TEST(test_pair_functions_exact_series) {
+  const double s[] = {2.01, 2.05, 2.1, 2.3, 2.5, 3.0, 4.0, 6.0, 10.0, 15.0};
+  for (size_t k = 0; k < sizeof s / sizeof *s; k++) {
+    double X[FIB_LUB_PAIR_N], x11, x12;
+    fib_lub_pair_exact(s[k] - 2.0, X);
+    bispherical_xa(s[k], &x11, &x12);
+    fib_ck_rel(X[FIB_LUB_XA11], x11, 1e-7);
+    ck_assert_double_le(fabs(X[FIB_LUB_XA12] - x12), 1e-7 * x11);
+    jeffery_xc(s[k], &x11, &x12);
+    double tol = s[k] < 2.05 ? 1e-6 : (s[k] < 2.1 ? 1e-8 : 1e-10);
+    ck_assert_double_le(fabs(X[FIB_LUB_XC11] - x11), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_XC12] - x12), tol);
+  }
+}
+END_TEST
+
+/* Oracle: the near-contact forms of hydro-reference 5.4 (Jeffrey & Onishi 1984;
+ * constants re-derived there): squeeze ~ 1/(4 xi) per function, i.e.
+ * X11A - X12A ~ 1/(2 xi), shear and rotation ~ ln(1/xi); checked with the
+ * constants at xi = 1e-5 ... 1e-3, where the dropped O(xi) terms are < 1e-3. */
+START_TEST(test_pair_lubrication_asymptotes) {
+  const double xis[] = {1e-5, 1e-4, 1e-3};
+  for (size_t k = 0; k < 3; k++) {
+    double xi = xis[k], L = log(1.0 / xi), X[FIB_LUB_PAIR_N];
+    fib_lub_pair_exact(xi, X);
+    double tol = 3e-3 * (xi / 1e-3) + 2e-4;
+    ck_assert_double_le(fabs(X[FIB_LUB_XA11] - (0.25 / xi + 0.225 * L + 0.99536 + 3.0 / 112.0 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_XA12] + (0.25 / xi + 0.225 * L + 0.35021 + 3.0 / 112.0 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YA11] - (L / 6.0 + 0.99833)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YA12] + (L / 6.0 + 0.27366)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YB11] - (-0.25 * L + 0.23896 - 0.125 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YB12] - (0.25 * L - 0.00166 + 0.125 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_XC11] - (1.05180 - 0.125 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_XC12] - (-0.150257 + 0.125 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YC11] - (0.2 * L + 0.70285 + 0.188 * xi * L)), tol);
+    ck_assert_double_le(fabs(X[FIB_LUB_YC12] - (0.05 * L - 0.02744 + 0.062 * xi * L)), tol);
+  }
+  /* the leading orders themselves: xi (X11A - X12A) -> 1/2, Y11A / ln(1/xi) -> 1/6 */
+  double X[FIB_LUB_PAIR_N];
+  fib_lub_pair_exact(1e-6, X);
+  ck_assert_double_le(fabs(1e-6 * (X[FIB_LUB_XA11] - X[FIB_LUB_XA12]) - 0.5), 1e-5);
+  ck_assert_double_le(fabs(X[FIB_LUB_YA11] / log(1e6) - 1.0 / 6.0), 0.08);
+  /* below the gap floor the functions are those at the floor (no division by 0) */
+  double Y[FIB_LUB_PAIR_N];
+  fib_lub_pair_exact(-0.3, Y);
+  for (int f = 0; f < 10; f++) ck_assert(Y[f] == X[f]);
+}
+END_TEST
+
+/* Oracle: hydro-reference 1, "RPY expressed as JO-type mobility functions", and
+ * the continuity of the overlap branches at s = 2; the inversion is an involution. */
+START_TEST(test_pair_rpy_functions) {
+  const double s[] = {0.5, 1.0, 1.9999999999, 2.0, 2.5, 4.0, 20.0};
+  for (size_t k = 0; k < sizeof s / sizeof *s; k++) {
+    double x[FIB_LUB_PAIR_N], X[FIB_LUB_PAIR_N], y[FIB_LUB_PAIR_N], q = s[k];
+    fib_lub_pair_rpy(q, x);
+    if (q >= 2.0) {
+      ck_assert_double_eq_tol(x[FIB_LUB_XA12], 1.5 / q - 1.0 / (q * q * q), 1e-15);
+      ck_assert_double_eq_tol(x[FIB_LUB_YA12], 0.75 / q + 0.5 / (q * q * q), 1e-15);
+      ck_assert_double_eq_tol(x[FIB_LUB_YB12], -0.5 / (q * q), 1e-15);
+      ck_assert_double_eq_tol(x[FIB_LUB_XC12], 1.0 / (q * q * q), 1e-15);
+      ck_assert_double_eq_tol(x[FIB_LUB_YC12], -0.5 / (q * q * q), 1e-15);
+    } else if (q > 1.99) { /* continuous at contact */
+      ck_assert_double_eq_tol(x[FIB_LUB_XA12], 0.75 - 0.125, 1e-9);
+      ck_assert_double_eq_tol(x[FIB_LUB_YB12], -0.125, 1e-9);
+      ck_assert_double_eq_tol(x[FIB_LUB_XC12], 0.125, 1e-9);
+      ck_assert_double_eq_tol(x[FIB_LUB_YC12], -0.0625, 1e-9);
+    }
+    ck_assert_int_eq(fib_lub_pair_invert(x, X, 1), FIB_SUCCESS);
+    ck_assert_int_eq(fib_lub_pair_invert(X, y, 0), FIB_SUCCESS);
+    for (int f = 0; f < 10; f++) ck_assert_double_eq_tol(y[f], x[f], 1e-12);
+  }
+}
+END_TEST
+
+/* Oracle: hydro-reference 4.3 (exact columns: torque-free mu_par, Brenner's
+ * mu_perp, Omega_y/F_x, mu^rr_par, mu^rr_perp), Brenner's series evaluated here,
+ * O'Neill's printed F*, G* and the corrected G_r of 4.2, and the 4.4 constants. */
+START_TEST(test_wall_functions) {
+  static const double tab[][6] = {
+      /* h/a, mu_par, mu_perp, Omega_y/F_x 6 pi eta a^2, mu^rr_par, mu^rr_perp */
+      {1.01, 0.296118, 0.009814, -1, -1, -1},
+      {1.1, 0.443050, 0.087266, 2.703e-2, 0.689554, 0.895203},
+      {1.5, 0.626811, 0.311974, 9.355e-3, 0.900685, 0.962367},
+      {2, 0.723212, 0.470470, 3.488e-3, 0.959915, 0.984323},
+      {3, 0.814894, 0.637265, 8.217e-4, 0.988343, 0.995368},
+      {5, 0.888209, 0.778158, 1.227e-4, 0.997496, 0.999000},
+  };
+  for (size_t k = 0; k < sizeof tab / sizeof tab[0]; k++) {
+    double W[FIB_LUB_WALL_N], h = tab[k][0];
+    fib_lub_wall_exact(h - 1.0, W);
+    double det = W[FIB_LUB_W_FSTAR] * W[FIB_LUB_W_GROT] - 4.0 / 3.0 * W[FIB_LUB_W_GSTAR] * W[FIB_LUB_W_GSTAR];
+    ck_assert_double_eq_tol(W[FIB_LUB_W_GROT] / det, tab[k][1], 1e-6);
+    ck_assert_double_eq_tol(1.0 / W[FIB_LUB_W_PERP], tab[k][2], 1e-6);
+    fib_ck_rel(W[FIB_LUB_W_PERP], brenner_perp(h), 1e-9);
+    if (tab[k][3] < 0) continue;
+    fib_ck_rel(W[FIB_LUB_W_GSTAR] / det, tab[k][3], 5e-4);
+    ck_assert_double_eq_tol(W[FIB_LUB_W_FSTAR] / det, tab[k][4], 1e-6);
+    ck_assert_double_eq_tol(1.0 / W[FIB_LUB_W_ZROT], tab[k][5], 1e-6);
+  }
+  /* O'Neill 1964 (d/a = cosh alpha, alpha = 2, 1, 0.5, 0.1) and corrected G_r (ref 4.2) */
+  const double al[] = {2.0, 1.0, 0.5, 0.1}, F[] = {1.1738, 1.5675, 2.1515, 3.7863},
+               G[] = {0.00042, 0.01465, 0.07372, 0.34187}, Gr[] = {1.00592, 1.09980, 1.38766, 2.50562};
+  for (int k = 0; k < 4; k++) {
+    double W[FIB_LUB_WALL_N];
+    fib_lub_wall_exact(cosh(al[k]) - 1.0, W);
+    ck_assert_double_eq_tol(W[FIB_LUB_W_FSTAR], F[k], 5e-5);
+    ck_assert_double_eq_tol(W[FIB_LUB_W_GSTAR], G[k], 5e-6);
+    ck_assert_double_eq_tol(W[FIB_LUB_W_GROT], Gr[k], 5e-6);
+  }
+  /* hydro-reference 4.4 at eps = 1e-5 and the Jeffery rotation at contact, zeta(3) */
+  double W[FIB_LUB_WALL_N], eps = 1e-5, L = log(1.0 / eps);
+  fib_lub_wall_exact(eps, W);
+  ck_assert_double_eq_tol(W[FIB_LUB_W_PERP] - 1.0 / eps - 0.2 * L, 0.9713, 2e-4);
+  ck_assert_double_eq_tol(W[FIB_LUB_W_FSTAR] - 8.0 / 15.0 * L, 0.9543, 2e-4);
+  ck_assert_double_eq_tol(W[FIB_LUB_W_GSTAR] - 0.1 * L, -0.1930, 2e-4);
+  ck_assert_double_eq_tol(W[FIB_LUB_W_GROT] - 0.4 * L, 0.3710, 2e-4);
+  ck_assert_double_eq_tol(W[FIB_LUB_W_ZROT], 1.2020569 - 0.5 * eps * L, 1e-4);
+}
+END_TEST
+
+/* ---- far field with rotations ---- */
+
+/* Central-difference curl of a 3x3-valued field f(x) on its row (target, c = 0) or
+ * column (source, c = 1) index: out_ab = (1/2) eps_agd d_g f_db (row) or
+ * (1/2) eps_bgd d_g f_ad (column). */
+typedef void (*field3)(const double x[3], const void *ctx, double M[9]);
+static void half_curl(field3 f, const void *ctx, const double x[3], int col, double out[9]) {
+  double D[3][9], hstep = 1e-5 * a;
+  for (int g = 0; g < 3; g++) {
+    double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]}, Mp[9], Mm[9];
+    xp[g] += hstep;
+    xm[g] -= hstep;
+    f(xp, ctx, Mp);
+    f(xm, ctx, Mm);
+    for (int k = 0; k < 9; k++) D[g][k] = (Mp[k] - Mm[k]) / (2.0 * hstep);
+  }
+  static const int eps3[3][3][3] = {{{0, 0, 0}, {0, 0, 1}, {0, -1, 0}},
+                                    {{0, 0, -1}, {0, 0, 0}, {1, 0, 0}},
+                                    {{0, 1, 0}, {-1, 0, 0}, {0, 0, 0}}};
+  for (int p = 0; p < 3; p++)
+    for (int q = 0; q < 3; q++) {
+      double s = 0.0;
+      for (int g = 0; g < 3; g++)
+        for (int d = 0; d < 3; d++) {
+          if (!col) s += eps3[p][g][d] * D[g][3 * d + q];
+          else s += eps3[q][g][d] * D[g][3 * p + d];
+        }
+      out[3 * p + q] = 0.5 * s;
+    }
+}
+
+typedef struct pair_ctx { const double *other; } pair_ctx;
+/* dM^UF(x, other) (physical units) as a function of the target x */
+static void uf_of_target(const double x[3], const void *c, double M[9]) {
+  fib_wall_uf(x, ((const pair_ctx *)c)->other, a, M);
+  for (int k = 0; k < 9; k++) M[k] /= 6.0 * a;
+}
+/* dM^OF(other, x) (physical units) as a function of the source x */
+static void of_of_source(const double x[3], const void *c, double M[9]) {
+  fib_lub_wall_of(((const pair_ctx *)c)->other, x, a, M);
+  for (int k = 0; k < 9; k++) M[k] /= 8.0 * a * a;
+}
+/* free RPY M^UF(x - other) (physical) and the rung kernel's M^OF */
+static void rpy_uf_of_target(const double x[3], const void *c, double M[9]) {
+  const double *o = ((const pair_ctx *)c)->other;
+  double d[3] = {x[0] - o[0], x[1] - o[1], x[2] - o[2]}, r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), f, g;
+  fib_rpy_tt(r, a, &f, &g);
+  for (int p = 0; p < 3; p++)
+    for (int q = 0; q < 3; q++) M[3 * p + q] = ((p == q) * f + g * d[p] * d[q] / (r * r)) / (6.0 * a);
+}
+
+/* Oracle: the rotation blocks are curls of the translational ones (Omega = (1/2)
+ * curl u; Swan & Brady 2007 Eqs. 8-17, hydro-reference 2.2):
+ *   dM^OF_ij = (1/2) curl_{x_i} dM^UF_ij,  dM^OT_ij = (1/2) curl_{x_j} dM^OF_ij (force index),
+ * the Faxen Laplacians dropping out because Stokes vorticity is harmonic; dM^UF is
+ * the sympy-derived kernel of lib/wall_kernels_gen.c.  The same for the free RPY
+ * coupling (r > 2a).  Finite differences, step 1e-5 a: agreement to 1e-7. */
+START_TEST(test_rotation_kernels_are_curls) {
+  unsigned long long seed = 20240607;
+  for (int rep = 0; rep < 40; rep++) {
+    double xi[3], xj[3];
+    for (int p = 0; p < 2; p++) {
+      xi[p] = 6.0 * a * (fib_test_uniform(&seed) - 0.5);
+      xj[p] = 6.0 * a * (fib_test_uniform(&seed) - 0.5);
+    }
+    xi[2] = a * (1.0 + 5.0 * fib_test_uniform(&seed));
+    xj[2] = a * (1.0 + 5.0 * fib_test_uniform(&seed));
+    if (rep % 8 == 0) memcpy(xj, xi, sizeof xi); /* self terms */
+    double C[9], W[9];
+    pair_ctx ctx = {xj};
+    half_curl(uf_of_target, &ctx, xi, 0, C);
+    fib_lub_wall_of(xi, xj, a, W);
+    double sc = 1.0 / (8.0 * a * a);
+    for (int k = 0; k < 9; k++)
+      ck_assert_msg(fabs(W[k] * sc - C[k]) <= 1e-7 * sc, "OF rep %d entry %d: %.10g vs curl %.10g", rep, k,
+                    W[k] * sc, C[k]);
+    if (rep % 8 == 0) continue; /* OT by the source curl needs distinct points */
+    pair_ctx ci = {xi};
+    half_curl(of_of_source, &ci, xj, 1, C);
+    fib_lub_wall_ot(xi, xj, a, W);
+    sc = 1.0 / (8.0 * a * a * a);
+    for (int k = 0; k < 9; k++)
+      ck_assert_msg(fabs(W[k] * sc - C[k]) <= 1e-7 * sc, "OT rep %d entry %d: %.10g vs curl %.10g", rep, k,
+                    W[k] * sc, C[k]);
+  }
+  /* free RPY: Omega_i = F_j x r^ /(8 pi eta r^2) is the curl of the RPY block */
+  double xi[3] = {0.3, -0.2, 5.0}, xj[3] = {1.4, 0.5, 5.9}, C[9], G[GMAX * GMAX], b[2] = {1, 1};
+  pair_ctx ctx = {xj};
+  half_curl(rpy_uf_of_target, &ctx, xi, 0, C);
+  double xs[6] = {xi[0], xi[1], xi[2], xj[0], xj[1], xj[2]}, Muu[36] = {0};
+  fib_lub_far_grand(2, a, 0, xs, xs, b, Muu, G);
+  for (int p = 0; p < 3; p++)
+    for (int q = 0; q < 3; q++)
+      ck_assert_double_eq_tol(G[gidx(2, 0, 1, p) + gidx(2, 1, 0, q) * 12], C[3 * p + q], 1e-9);
+}
+END_TEST
+
+/* Oracle: reciprocity (Lorentz) -- the far-field grand mobility is symmetric, and
+ * it is positive definite (hydro-reference 2.4: 20 000 random configurations in the
+ * note stayed SPD); its UU block is the far-field rung's own matrix, bit for bit. */
+START_TEST(test_far_grand_symmetric_pd) {
+  static double r[3 * NMAX], xt[3 * NMAX], xm[3 * NMAX], b[NMAX], Muu[9 * NMAX * NMAX], G[GMAX * GMAX];
+  unsigned long long seed = 777;
+  const double h = 12.0;
+  for (int rep = 0; rep < 30; rep++) {
+    long walls = rep % 3;
+    size_t n = 2 + (size_t)rep % 7, d6 = 6 * n, d3 = 3 * n;
+    for (size_t i = 0; i < n; i++) {
+      int ok = 0;
+      while (!ok) {
+        r[3 * i] = 3.0 * (fib_test_uniform(&seed) - 0.5);
+        r[3 * i + 1] = 3.0 * (fib_test_uniform(&seed) - 0.5);
+        r[3 * i + 2] = a + 3.0 * fib_test_uniform(&seed);
+        if (walls == 2 && rep % 2) r[3 * i + 2] = h - r[3 * i + 2];
+        ok = 1;
+        for (size_t j = 0; j < i; j++) {
+          double dx = r[3 * i] - r[3 * j], dy = r[3 * i + 1] - r[3 * j + 1], dz = r[3 * i + 2] - r[3 * j + 2];
+          if (dx * dx + dy * dy + dz * dz < 4.0 * a * a) ok = 0;
+        }
+      }
+    }
+    fib_mobility *f = far_rung(n, walls, h, NULL);
+    ck_assert_int_eq(fib_mobility_assemble(f, r, Muu), FIB_SUCCESS);
+    fib_mobility_free(f);
+    fib_lub_far_geometry(n, a, walls, h, r, xt, xm, b);
+    fib_lub_far_grand(n, a, walls, xt, xm, b, Muu, G);
+    double sc = maxabs(G, d6 * d6);
+    for (size_t i = 0; i < d6; i++)
+      for (size_t j = 0; j < d6; j++)
+        ck_assert_msg(fabs(G[i + j * d6] - G[j + i * d6]) <= 1e-14 * sc, "walls %ld n %zu: G(%zu,%zu) %.17g vs %.17g",
+                      walls, n, i, j, G[i + j * d6], G[j + i * d6]);
+    for (size_t i = 0; i < d3; i++)
+      for (size_t j = 0; j < d3; j++) ck_assert(G[(d3 + i) + (d3 + j) * d6] == Muu[i * d3 + j]);
+    ck_assert_msg(min_eigenvalue(G, d6) > 0.0, "walls %ld n %zu: not positive definite", walls, n);
+  }
+}
+END_TEST
+
+/* Oracle: hydro-reference 2.3 self terms and table 4.3's RPY-Blake columns:
+ * (3/32)(a/h)^4 rolling coupling, 1 - (5/16)(a/h)^3 and 1 - (1/8)(a/h)^3 rotations,
+ * mirrored for the top wall (Omega-F coupling changes sign, det P = -1). */
+START_TEST(test_far_wall_self) {
+  const double hs[] = {1.1, 2.0, 5.0};
+  for (int k = 0; k < 3; k++) {
+    double x[3] = {0.1, 0.2, hs[k] * a}, M[36], T[36];
+    fib_lub_far_wall_self(a, x, 1.0, 0, M);
+    fib_lub_far_wall_self(a, x, 1.0, 1, T); /* the same distance to the top wall */
+    double ih = 1.0 / hs[k];
+    ck_assert_double_eq_tol(M[6 * 1 + 3] * 6.0 * a * a, 3.0 / 32.0 * pow(ih, 4), 1e-14); /* Omega_y from F_x */
+    ck_assert_double_eq_tol(M[6 * 0 + 4] * 6.0 * a * a, -3.0 / 32.0 * pow(ih, 4), 1e-14);
+    ck_assert_double_eq_tol(M[0] * 8.0 * a * a * a, 1.0 - 5.0 / 16.0 * pow(ih, 3), 1e-14);
+    ck_assert_double_eq_tol(M[14] * 8.0 * a * a * a, 1.0 - 1.0 / 8.0 * pow(ih, 3), 1e-14);
+    ck_assert_double_eq_tol(M[21] * 6.0 * a, 1.0 - 9.0 / 16.0 * ih + 1.0 / 8.0 * pow(ih, 3) - 1.0 / 16.0 * pow(ih, 5),
+                            1e-14);
+    ck_assert_double_eq_tol(M[35] * 6.0 * a, 1.0 - 9.0 / 8.0 * ih + 0.5 * pow(ih, 3) - 1.0 / 8.0 * pow(ih, 5), 1e-14);
+    for (int e = 0; e < 36; e++) {
+      int p = e / 6, q = e % 6, mixed = (p < 3) != (q < 3);
+      ck_assert_double_eq_tol(T[e], mixed ? -M[e] : M[e], 1e-15);
+      ck_assert(M[e] == M[6 * q + p]);
+    }
+  }
+}
+END_TEST
+
+/* ---- the rung: two spheres ---- */
+
+/* JO mobility functions of beads 1 (at 0) and 2 (at s a x^) from the rung's grand
+ * mobility (hydro-reference 5.1: y11b = -4 pi eta a^2 dOmega_1z/dF_1y, ...). */
+static void rung_mobility_functions(fib_mobility *m, double s, double x[10], double Me[36]) {
+  double r[6] = {0.2, -0.1, 20.0, 0.2 + s * a, -0.1, 20.0}, G[144];
+  grand_mobility(m, r, G);
+  const size_t n = 2, ld = 12;
+#define GM(i, ri, p, j, rj, q) G[gidx(n, i, ri, p) + gidx(n, j, rj, q) * ld]
+  x[0] = cA * GM(0, 0, 0, 0, 0, 0);
+  x[1] = cA * GM(0, 0, 0, 1, 0, 0);
+  x[2] = cA * GM(0, 0, 1, 0, 0, 1);
+  x[3] = cA * GM(0, 0, 1, 1, 0, 1);
+  x[4] = -cB * GM(0, 1, 2, 0, 0, 1);
+  x[5] = -cB * GM(0, 1, 2, 1, 0, 1);
+  x[6] = cC * GM(0, 1, 0, 0, 1, 0);
+  x[7] = cC * GM(0, 1, 0, 1, 1, 0);
+  x[8] = cC * GM(0, 1, 1, 0, 1, 1);
+  x[9] = cC * GM(0, 1, 1, 1, 1, 1);
+  /* the torque-free translational mobility the rung applies = the UU block */
+  if (Me) {
+    ck_assert_int_eq(fib_mobility_assemble(m, r, Me), FIB_SUCCESS);
+    for (size_t i = 0; i < 6; i++)
+      for (size_t j = 0; j < 6; j++) {
+        double g = G[(6 + i) + (6 + j) * ld];
+        ck_assert_msg(fabs(Me[6 * i + j] - g) <= 1e-10 * fabs(G[6 + 6 * ld]), "s=%g M_eff(%zu,%zu)", s, i, j);
+      }
+  }
+#undef GM
+}
+
+/* Oracle: hydro-reference 5.3 mobility table.  With the pair cutoff beyond 10a the
+ * rung's two-sphere mobility functions -- all ten, from its grand resistance, and
+ * x11a ... y12a also from the torque-free mobility it applies -- are the exact ones
+ * within 0.5 % or 1e-5 (the issue's tolerance); in fact within the table's own
+ * uncertainty, 5e-5 (for two beads R = R^2B: the far field cancels exactly). */
+START_TEST(test_two_spheres_exact) {
+  fib_mobility *m = lub(2, 0, 50.0, NULL);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 12.0, 1.0, FIB_LUB_WALL_CUTOFF, FIB_LUB_WALL_TAPER), FIB_SUCCESS);
+  for (size_t k = 0; k < N_TAB; k++) {
+    double x[10], Me[36];
+    rung_mobility_functions(m, S_TAB[k], x, Me);
+    for (int f = 0; f < 10; f++) {
+      double ref = MOB_TAB[k][f], err = fabs(x[f] - ref);
+      ck_assert_msg(err <= fmax(5e-3 * fabs(ref), 1e-5), "s=%g x%s = %.8f, table %.8f", S_TAB[k], FN[f], x[f], ref);
+      ck_assert_msg(err <= 5e-5, "s=%g x%s = %.8f, table %.8f", S_TAB[k], FN[f], x[f], ref);
+    }
+  }
+  fib_mobility_free(m);
+}
+END_TEST
+
+/* Oracle: the same table and the rpy rung.  With the default cutoff (6a, taper
+ * from 5a) the rung is exact (as above) inside 5a, equal to rpy bit for bit from 6a
+ * on, and within 0.5 % of the exact functions everywhere (the far field's own
+ * two-body error at 6a is 0.28 %, x11a); between 5a and 6a the taper blends. */
+START_TEST(test_two_spheres_default_cutoff) {
+  fib_mobility *m = lub(2, 0, 50.0, NULL), *x12 = lub(2, 0, 50.0, NULL), *rpy = far_rung(2, 0, 50.0, NULL);
+  ck_assert_int_eq(fib_lub_set_cutoffs(x12, 12.0, 1.0, 4.0, 1.0), FIB_SUCCESS);
+  for (size_t k = 0; k < N_TAB; k++) {
+    double x[10];
+    rung_mobility_functions(m, S_TAB[k], x, NULL);
+    for (int f = 0; f < 10; f++) {
+      double ref = MOB_TAB[k][f], err = fabs(x[f] - ref);
+      if (S_TAB[k] < 5.0) ck_assert_msg(err <= 5e-5, "s=%g x%s", S_TAB[k], FN[f]);
+      ck_assert_msg(err <= fmax(5e-3 * fabs(ref), 1e-5), "s=%g x%s = %.8f, table %.8f", S_TAB[k], FN[f], x[f], ref);
+    }
+  }
+  for (double s = 2.05; s < 9.0; s += 0.25) {
+    double r[6] = {0.2, -0.1, 20.0, 0.2 + s * a, -0.1, 20.0}, M[36], E[36], R[36];
+    ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(x12, r, E), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(rpy, r, R), FIB_SUCCESS);
+    for (int e = 0; e < 36; e++) {
+      if (s >= 6.0) ck_assert(M[e] == R[e]);
+      if (s <= 5.0) ck_assert_double_le(fabs(M[e] - E[e]), 1e-12);
+      ck_assert_double_le(fabs(M[e] - E[e]), 5e-3 * fabs(E[0]) * 0.5 + 5e-3 * fabs(E[e]));
+    }
+  }
+  fib_mobility_free(m);
+  fib_mobility_free(x12);
+  fib_mobility_free(rpy);
+}
+END_TEST
+
+/* Oracle: lubrication theory (Reynolds; hydro-reference 5.4) through the rung.
+ * Squeeze: the pair's relative axial resistance 6 pi eta a (X11A - X12A) ~
+ * 3 pi eta a/xi, so the torque-free relative mobility x11a - x12a ~ 2 xi -> 0;
+ * shear: Y11A - Y12A ~ (1/3) ln(1/xi).  A pair translating together feels no
+ * squeeze: its common-mode mobility x11a + x12a stays finite (1.5499 at contact,
+ * table 5.3 at s = 2.001). */
+START_TEST(test_two_spheres_lubrication_limits) {
+  fib_mobility *m = lub(2, 0, 50.0, NULL);
+  double prev_rel = 0.0, prev_com = 0.0;
+  const double xis[] = {1e-3, 1e-4, 1e-5};
+  for (int k = 0; k < 3; k++) {
+    double xi = xis[k], s = 2.0 + xi, r[6] = {0, 0, 20, s * a, 0, 20}, M[36], R[144];
+    ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+    double rel = cA * (M[0] - M[3]), com = cA * (M[0] + M[3]); /* x11a - x12a, x11a + x12a */
+    double L = log(1.0 / xi);
+    double XAd = 0.5 / xi + 0.45 * L + 1.34557; /* X11A - X12A, ref 5.4 */
+    ck_assert_double_le(fabs(rel * XAd - 1.0), 5e-3);
+    ck_assert(com > 1.5 && com < 1.6);
+    if (k) {
+      ck_assert_double_le(fabs(prev_rel / rel / 10.0 - 1.0), 0.02); /* ~ xi */
+      ck_assert_double_le(fabs(prev_com / com - 1.0), 1e-3);        /* finite */
+    }
+    prev_rel = rel;
+    prev_com = com;
+    ck_assert_int_eq(fib_lub_resistance(m, r, R), FIB_SUCCESS);
+    double Ydiff = (R[gidx(2, 0, 0, 1) + gidx(2, 0, 0, 1) * 12] - R[gidx(2, 0, 0, 1) + gidx(2, 1, 0, 1) * 12]) / cA;
+    ck_assert_double_le(fabs(Ydiff - (L / 3.0 + 0.99833 + 0.27366)), 2e-3);
+  }
+  fib_mobility_free(m);
+}
+END_TEST
+
+/* ---- the rung: one sphere and walls ---- */
+
+/* Torque-free mobilities of one bead at centre height z over the wall z = 0
+ * (walls = 1) or under z = h (top = 1, walls = 2), in units of mu0. */
+static void one_bead(fib_mobility *m, double z, int top, double *par, double *perp, double *omf) {
+  double r[3] = {0.3, -0.4, top ? m->h - z : z}, M[9], G[36];
+  ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+  *par = M[0] * cA;
+  *perp = M[8] * cA;
+  ck_assert_double_le(fabs(M[0] - M[4]), 1e-14 * M[0]);
+  grand_mobility(m, r, G);
+  *omf = G[gidx(1, 0, 1, 1) + gidx(1, 0, 0, 0) * 6] * 6.0 * a * a; /* Omega_y/F_x 6 pi eta a^2 */
+}
+
+/* Oracle: hydro-reference 4.3 (exact columns), the lubrication forms of 4.4 at
+ * eps = 1e-3 (mu_par 0.220547 quoted exact; Brenner's series here for mu_perp),
+ * Faxen's series at h = 4a (its error is < 0.03 % there): the rung's one-bead
+ * mobilities are within 1 % from gap 1e-3 a to the wall cutoff and beyond; the
+ * rolling coupling Omega_y/F_x within 1 % inside the cutoff.  A bead under the top
+ * wall of a channel is the mirror image (Omega-F changes sign). */
+START_TEST(test_one_wall_exact) {
+  static const double tab[][4] = {
+      /* h/a, mu_par, mu_perp (0: Brenner here), Omega_y/F_x (0: none) */
+      {1.001, 0.220547, 0, 0},     {1.01, 0.296118, 0.009814, 0},     {1.1, 0.443050, 0.087266, 2.703e-2},
+      {1.5, 0.626811, 0.311974, 9.355e-3}, {2, 0.723212, 0.470470, 3.488e-3}, {3, 0.814894, 0.637265, 8.217e-4},
+      {3.5, 0, 0, 0}, {4, 0, 0, 0}, {5, 0.888209, 0.778158, 0}, {10, 0.943857, 0.887947, 0},
+  };
+  fib_mobility *m1 = lub(1, 1, 50.0, NULL), *m2 = lub(1, 2, 50.0, NULL);
+  for (size_t k = 0; k < sizeof tab / sizeof tab[0]; k++) {
+    double h = tab[k][0], x = 1.0 / h, par, perp, omf, par2, perp2, omf2;
+    double epar = tab[k][1] > 0 ? tab[k][1] : 1.0 - 9.0 / 16.0 * x + x * x * x / 8.0 - 45.0 / 256.0 * pow(x, 4) - pow(x, 5) / 16.0;
+    double eperp = tab[k][2] > 0 ? tab[k][2] : 1.0 / brenner_perp(h);
+    one_bead(m1, h * a, 0, &par, &perp, &omf);
+    ck_assert_msg(fabs(par - epar) <= 0.01 * epar, "h/a=%g mu_par %.6f exact %.6f", h, par, epar);
+    ck_assert_msg(fabs(perp - eperp) <= 0.01 * eperp, "h/a=%g mu_perp %.6f exact %.6f", h, perp, eperp);
+    if (h < 3.0) { /* fully corrected: the exact values to their printed digits */
+      ck_assert_msg(fabs(par - epar) <= 2e-6 + 1e-5 * epar, "h/a=%g mu_par %.7f exact %.7f", h, par, epar);
+      ck_assert_msg(fabs(perp - eperp) <= 2e-6 + 1e-5 * eperp, "h/a=%g mu_perp %.7f exact %.7f", h, perp, eperp);
+    }
+    if (tab[k][3] > 0) fib_ck_rel(omf, tab[k][3], 0.01);
+    /* top wall of the channel: the mirror image */
+    one_bead(m2, h * a, 1, &par2, &perp2, &omf2);
+    one_bead(m2, h * a, 0, &par, &perp, &omf);
+    fib_ck_rel(par2, par, 1e-10);
+    fib_ck_rel(perp2, perp, 1e-10);
+    ck_assert_double_le(fabs(omf2 + omf), 1e-10 * fabs(omf) + 1e-17);
+  }
+  fib_mobility_free(m1);
+  fib_mobility_free(m2);
+}
+END_TEST
+
+/* Oracle: the sphere-wall squeeze, F = 6 pi eta a U/eps at leading order
+ * (Cox & Brenner 1967; hydro-reference 4.4): mu_perp eps -> 1, and the parallel
+ * mobility falls only logarithmically, 2(L + 0.9275)/(L^2 + 3.155 L + 1.522). */
+START_TEST(test_one_wall_lubrication_limits) {
+  fib_mobility *m = lub(1, 1, 50.0, NULL);
+  const double eps[] = {1e-5, 1e-4, 1e-3};
+  for (int k = 0; k < 3; k++) {
+    double par, perp, omf, L = log(1.0 / eps[k]);
+    one_bead(m, (1.0 + eps[k]) * a, 0, &par, &perp, &omf);
+    ck_assert_double_le(fabs(perp * (1.0 / eps[k] + 0.2 * L + 0.9713) - 1.0), 1e-5);
+    ck_assert_double_le(fabs(par / (2.0 * (L + 0.9275) / (L * L + 3.155 * L + 1.522)) - 1.0), 1e-3);
+  }
+  fib_mobility_free(m);
+}
+END_TEST
+
+/* ---- the rung against its neighbours on the ladder ---- */
+
+/* n beads on a jittered line, spacing sp (in a), at height z0 (in d). */
+static void chain(size_t n, double sp, double z0, unsigned long long *seed, double *r) {
+  for (size_t i = 0; i < n; i++) {
+    r[3 * i] = sp * a * (double)i + 0.05 * a * (fib_test_uniform(seed) - 0.5);
+    r[3 * i + 1] = 0.05 * a * (fib_test_uniform(seed) - 0.5);
+    r[3 * i + 2] = z0 + 0.2 * a * (fib_test_uniform(seed) - 0.5);
+  }
+}
+
+/* Oracle: physics.md 3 and lub_rung.h -- with every pair beyond the pair cutoff
+ * and every bead beyond the wall cutoff, lub IS its far-field rung (rpy,
+ * rpy-wall1, rpy-wall2): matrix, velocities and ambient terms bit for bit. */
+START_TEST(test_equals_far_field_beyond_cutoffs) {
+  fib_flow pois = {&fib_flow_poiseuille, 1.0, 0.0, 50.0};
+  unsigned long long seed = 99;
+  for (long walls = 0; walls <= 2; walls++) {
+    size_t n = 6;
+    double r[18], F[18], U1[18], U2[18], M1[324], M2[324];
+    chain(n, 6.3, 4.0 * a + 0.3, &seed, r); /* spacing > 6a, z > 4a */
+    for (size_t i = 0; i < 3 * n; i++) F[i] = sin(1.0 + (double)i);
+    fib_mobility *l = lub(n, walls, 50.0, &pois), *f = far_rung(n, walls, 50.0, &pois);
+    ck_assert_int_eq(fib_mobility_assemble(l, r, M1), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(f, r, M2), FIB_SUCCESS);
+    for (size_t e = 0; e < 9 * n * n; e++) ck_assert(M1[e] == M2[e]);
+    ck_assert_int_eq(fib_mobility_velocity(l, r, F, U1), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_velocity(f, r, F, U2), FIB_SUCCESS);
+    for (size_t i = 0; i < 3 * n; i++) ck_assert(U1[i] == U2[i]);
+    fib_mobility_free(l);
+    fib_mobility_free(f);
+  }
+}
+END_TEST
+
+/* Oracle: physics.md 9 -- as the walls recede lub approaches its unbounded
+ * version, the difference falling like a/z (the leading wall reflection), for a
+ * chain with close pairs (bond gap 0.1a). */
+START_TEST(test_walls_far_away) {
+  size_t n = 5;
+  double r[15], M0[225], M1[225], M2[225];
+  unsigned long long seed = 4;
+  chain(n, 2.1, 0.0, &seed, r);
+  fib_mobility *l0 = lub(n, 0, 50.0, NULL);
+  ck_assert_int_eq(fib_mobility_assemble(l0, r, M0), FIB_SUCCESS);
+  double sc = maxabs(M0, 225), prev1 = 0, prev2 = 0;
+  for (double Z = 1e3; Z <= 1e5; Z *= 10.0) {
+    double rz[15];
+    memcpy(rz, r, sizeof r);
+    for (size_t i = 0; i < n; i++) rz[3 * i + 2] += Z * a;
+    fib_mobility *l1 = lub(n, 1, 2.0 * Z * a, NULL), *l2 = lub(n, 2, 2.0 * Z * a, NULL);
+    ck_assert_int_eq(fib_mobility_assemble(l1, rz, M1), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(l2, rz, M2), FIB_SUCCESS);
+    double d1 = 0, d2 = 0;
+    for (int e = 0; e < 225; e++) {
+      d1 = fmax(d1, fabs(M1[e] - M0[e]) / sc);
+      d2 = fmax(d2, fabs(M2[e] - M0[e]) / sc);
+    }
+    ck_assert_double_le(d1, 2.0 / Z);
+    ck_assert_double_le(d2, 4.0 / Z);
+    if (Z > 1e3) {
+      ck_assert_double_le(fabs(prev1 / d1 / 10.0 - 1.0), 0.05);
+      ck_assert_double_le(fabs(prev2 / d2 / 10.0 - 1.0), 0.05);
+    }
+    prev1 = d1;
+    prev2 = d2;
+    fib_mobility_free(l1);
+    fib_mobility_free(l2);
+  }
+  fib_mobility_free(l0);
+}
+END_TEST
+
+/* Oracle: lub_rung.h -- the tapers are continuous, so the mobility is continuous
+ * where a pair or a bead crosses a cutoff (outer edge: the switch to the far-field
+ * rung itself) or where the taper starts. */
+START_TEST(test_cutoffs_continuous) {
+  const double edges[] = {5.0, 6.0};
+  for (int k = 0; k < 2; k++) {
+    fib_mobility *m = lub(3, 0, 50.0, NULL);
+    double rm[9] = {0, 0, 20, 2.1 * a, 0, 20, 0, 0, 20}, rp[9], Mm[81], Mp[81];
+    rm[6] = 2.1 * a + edges[k] * a * (1.0 - 1e-10); /* bead 3 at the edge from bead 2 */
+    memcpy(rp, rm, sizeof rm);
+    rp[6] = 2.1 * a + edges[k] * a * (1.0 + 1e-10);
+    ck_assert_int_eq(fib_mobility_assemble(m, rm, Mm), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, rp, Mp), FIB_SUCCESS);
+    double sc = maxabs(Mp, 81);
+    for (int e = 0; e < 81; e++) ck_assert_double_le(fabs(Mm[e] - Mp[e]), 1e-8 * sc);
+    fib_mobility_free(m);
+  }
+  /* two beads crossing 6a: from the corrected pipeline (weight ~ 1e-19) to rpy itself */
+  {
+    fib_mobility *m = lub(2, 0, 50.0, NULL);
+    double rm[6] = {0, 0, 20, 6.0 * a * (1.0 - 1e-10), 0, 20}, rp[6] = {0, 0, 20, 6.0 * a * (1.0 + 1e-10), 0, 20};
+    double Mm[36], Mp[36];
+    ck_assert_int_eq(fib_mobility_assemble(m, rm, Mm), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, rp, Mp), FIB_SUCCESS);
+    for (int e = 0; e < 36; e++) ck_assert_double_le(fabs(Mm[e] - Mp[e]), 1e-8 * Mp[0]);
+    fib_mobility_free(m);
+  }
+  /* the wall cutoff (4a) and the start of its taper (3a) */
+  const double zs[] = {3.0, 4.0};
+  for (int k = 0; k < 2; k++) {
+    fib_mobility *m = lub(1, 1, 50.0, NULL);
+    double rm[3] = {0, 0, zs[k] * a * (1.0 - 1e-10)}, rp[3] = {0, 0, zs[k] * a * (1.0 + 1e-10)}, Mm[9], Mp[9];
+    ck_assert_int_eq(fib_mobility_assemble(m, rm, Mm), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, rp, Mp), FIB_SUCCESS);
+    for (int e = 0; e < 9; e++) ck_assert_double_le(fabs(Mm[e] - Mp[e]), 1e-8 * Mp[0]);
+    fib_mobility_free(m);
+  }
+}
+END_TEST
+
+/* ---- contract properties with close pairs and close walls ---- */
+
+/* n beads in a small box (so that gaps of 1e-3 a ... a are common), some near
+ * the walls of a channel of width h. */
+static void close_config(unsigned long long *seed, size_t n, long walls, double h, double *r) {
+  double L = 1.2 * cbrt((double)n) + 1.0;
+  for (size_t i = 0; i < n; i++) {
+    int ok = 0;
+    for (int t = 0; t < 100000 && !ok; t++) {
+      r[3 * i] = L * fib_test_uniform(seed);
+      r[3 * i + 1] = L * fib_test_uniform(seed);
+      r[3 * i + 2] = (walls ? a * (1.0 + 1e-3) : 10.0) + L * fib_test_uniform(seed);
+      if (walls == 2 && i % 2) r[3 * i + 2] = h - r[3 * i + 2];
+      ok = 1;
+      for (size_t j = 0; j < i && ok; j++) {
+        double dx = r[3 * i] - r[3 * j], dy = r[3 * i + 1] - r[3 * j + 1], dz = r[3 * i + 2] - r[3 * j + 2];
+        if (sqrt(dx * dx + dy * dy + dz * dz) < 2.0 * a * (1.0 + 1e-3)) ok = 0;
+      }
+    }
+    ck_assert(ok);
+  }
+}
+
+/* Oracle: reciprocity and positive dissipation (hydro-reference 5.5: every term of
+ * R is a resistance, symmetric and the corrections are exact-minus-far of
+ * positive definite two-body problems) -- on random configurations with close pairs
+ * and close walls, for walls 0, 1, 2: R symmetric and positive definite; the
+ * torque-free mobility the rung applies is symmetric, positive definite, equal to
+ * the UU block of R^-1 computed here by LU (an independent route), and its apply
+ * is its matrix. */
+START_TEST(test_symmetric_positive_definite) {
+  static double r[3 * NMAX], R[GMAX * GMAX], Ri[GMAX * GMAX], M[9 * NMAX * NMAX], F[3 * NMAX], U[3 * NMAX];
+  static lapack_int ipiv[GMAX];
+  unsigned long long seed = 0xC0FFEEULL + (unsigned long long)_i;
+  long walls = _i % 3;
+  /* (in narrow channels the superposed far field itself loses definiteness for
+   * clusters touching both walls: 12 beads at h = 8 do, in rpy-wall2's own M) */
+  const double h = 50.0;
+  const size_t sizes[] = {2, 5, 12};
+  for (int rep = 0; rep < 6; rep++) {
+    size_t n = sizes[rep % 3], d6 = 6 * n, d3 = 3 * n;
+    close_config(&seed, n, walls, h, r);
+    fib_mobility *m = lub(n, walls, h, NULL);
+    ck_assert_int_eq(fib_lub_resistance(m, r, R), FIB_SUCCESS);
+    double sc = maxabs(R, d6 * d6);
+    for (size_t i = 0; i < d6; i++)
+      for (size_t j = 0; j < i; j++)
+        ck_assert_msg(fabs(R[i + j * d6] - R[j + i * d6]) <= 1e-14 * sc, "walls %ld n %zu R(%zu,%zu)", walls, n, i, j);
+    ck_assert_msg(min_eigenvalue(R, d6) > 0.0, "walls %ld n %zu: R not positive definite", walls, n);
+    /* R^-1 by LU */
+    memcpy(Ri, R, d6 * d6 * sizeof *R);
+    ck_assert_int_eq(LAPACKE_dgetrf(LAPACK_COL_MAJOR, (lapack_int)d6, (lapack_int)d6, Ri, (lapack_int)d6, ipiv), 0);
+    ck_assert_int_eq(LAPACKE_dgetri(LAPACK_COL_MAJOR, (lapack_int)d6, Ri, (lapack_int)d6, ipiv), 0);
+    ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+    double ms = maxabs(M, d3 * d3);
+    for (size_t i = 0; i < d3; i++)
+      for (size_t j = 0; j < d3; j++) {
+        ck_assert(M[i * d3 + j] == M[j * d3 + i]);
+        ck_assert_msg(fabs(M[i * d3 + j] - Ri[(d3 + i) + (d3 + j) * d6]) <= 1e-9 * ms,
+                      "walls %ld n %zu: M_eff(%zu,%zu) %.12g vs (R^-1)_UU %.12g", walls, n, i, j, M[i * d3 + j],
+                      Ri[(d3 + i) + (d3 + j) * d6]);
+      }
+    double Mc[9 * NMAX * NMAX];
+    for (size_t i = 0; i < d3; i++)
+      for (size_t j = 0; j < d3; j++) Mc[i + j * d3] = M[i * d3 + j];
+    ck_assert_msg(min_eigenvalue(Mc, d3) > 0.0, "walls %ld n %zu: M_eff not positive definite", walls, n);
+    for (size_t i = 0; i < d3; i++) F[i] = cos(0.7 * (double)i);
+    ck_assert_int_eq(fib_mobility_apply(m, r, F, U), FIB_SUCCESS);
+    for (size_t i = 0; i < d3; i++) {
+      double acc = 0.0;
+      for (size_t j = 0; j < d3; j++) acc += M[i * d3 + j] * F[j];
+      ck_assert(acc == U[i]);
+    }
+    fib_mobility_free(m);
+  }
+}
+END_TEST
+
+/* A rigid rotation about y through the origin, v0 = w y^ x r: no strain, no
+ * Laplacian (a test flow, not a scene flow). */
+static void rotation_eval(const fib_flow *f, const double r[3], double v[3], double grad[9], double lap[3]) {
+  double w = f->shear_rate;
+  if (v) {
+    v[0] = w * r[2];
+    v[1] = 0.0;
+    v[2] = -w * r[0];
+  }
+  if (grad) {
+    for (int k = 0; k < 9; k++) grad[k] = 0.0;
+    grad[2] = w;
+    grad[6] = -w;
+  }
+  if (lap) lap[0] = lap[1] = lap[2] = 0.0;
+}
+static const fib_flow_type rotation_flow = {"rotation", "rigid rotation about y", rotation_eval};
+
+/* Oracle: the header's equations of motion, R (U - U_inf, Omega - Omega_inf) = (F, 0):
+ * a close pair (gap 1e-3 a) in a pure rotation moves rigidly with the fluid --
+ * U = w x r for each bead, whatever the lubrication (the correction acts on motion
+ * relative to the far-field's free motion only); and in quiescent fluid, the
+ * forces a rigid rotation of the same pair needs are those of its far-field rung
+ * plus a correction bounded as the gap closes (no 1/xi squeeze in rigid motion). */
+START_TEST(test_rigid_motion_no_lubrication) {
+  fib_flow rot = {&rotation_flow, 0.0, 0.37, 50.0};
+  double r[6] = {0.3, 0.1, 2.0, 0.3 + 2.001 * a * 0.6, 0.1, 2.0 + 2.001 * a * 0.8}, F[6] = {0}, U[6];
+  fib_mobility *m = lub(2, 0, 50.0, &rot);
+  ck_assert_int_eq(fib_mobility_velocity(m, r, F, U), FIB_SUCCESS);
+  for (size_t i = 0; i < 2; i++) {
+    ck_assert_double_eq_tol(U[3 * i], 0.37 * r[3 * i + 2], 1e-15);
+    ck_assert_double_eq_tol(U[3 * i + 1], 0.0, 1e-15);
+    ck_assert_double_eq_tol(U[3 * i + 2], -0.37 * r[3 * i], 1e-15);
+  }
+  fib_mobility_free(m);
+  /* Rigid rotation of a touching pair about its centre in quiescent fluid, beads
+   * torque-free: U_i = W x (x_i - c).  The force it needs, F = M_eff^-1 U, is
+   * tangential, so it meets Y^A/Y^B only: logarithmic, not 1/xi.  From gap 1e-3 to
+   * 1e-5 it grows by less than 10 % while a squeeze force grows 100-fold. */
+  double Fn[2];
+  for (int k = 0; k < 2; k++) {
+    double xi = k ? 1e-5 : 1e-3, rr[6] = {0, 0, 20, (2.0 + xi) * a, 0, 20}, M[36], Ur[6] = {0}, Ff[6];
+    fib_mobility *p = lub(2, 0, 50.0, NULL);
+    ck_assert_int_eq(fib_mobility_assemble(p, rr, M), FIB_SUCCESS);
+    double c = 0.5 * rr[3];
+    Ur[2] = -(rr[0] - c); /* W = y^: U = y^ x (x - c) = (z, 0, -x) */
+    Ur[5] = -(rr[3] - c);
+    /* F = M^-1 U by a small solve */
+    double A[36];
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++) A[i + 6 * j] = M[6 * i + j];
+    lapack_int piv[6];
+    memcpy(Ff, Ur, sizeof Ur);
+    ck_assert_int_eq(LAPACKE_dgesv(LAPACK_COL_MAJOR, 6, 1, A, 6, piv, Ff, 6), 0);
+    Fn[k] = sqrt(Ff[2] * Ff[2] + Ff[5] * Ff[5]);
+    ck_assert_double_le(fabs(Ff[0]) + fabs(Ff[3]), 1e-9 * Fn[k]); /* no normal force */
+    fib_mobility_free(p);
+  }
+  ck_assert_double_le(Fn[1] / Fn[0], 1.1);
+}
+END_TEST
+
+/* A pure strain, v0 = edot (x, 0, -z): extension along x, compression along z. */
+static void strain_eval(const fib_flow *f, const double r[3], double v[3], double grad[9], double lap[3]) {
+  double e = f->shear_rate;
+  if (v) {
+    v[0] = e * r[0];
+    v[1] = 0.0;
+    v[2] = -e * r[2];
+  }
+  if (grad) {
+    for (int k = 0; k < 9; k++) grad[k] = 0.0;
+    grad[0] = e;
+    grad[8] = -e;
+  }
+  if (lap) lap[0] = lap[1] = lap[2] = 0.0;
+}
+static const fib_flow_type strain_flow = {"strain", "pure strain", strain_eval};
+
+/* Oracle: two force-free spheres in a pure strain approach along their line of
+ * centres at (1 - A) E:dd r with A -> 1 at contact, 1 - A = O(xi) (Batchelor & Green,
+ * J. Fluid Mech. 56, 375, 1972): the gap's lubrication stops the flow from pressing
+ * them together.  The far field alone keeps 1 - A(2a) = 5/8 (hydro-reference 6:
+ * A = 5(a/r)^3 - 8(a/r)^5); lub gives 1 - A ~ 3.3 xi (header comment of
+ * mobility_lub.c).  Beyond the cutoff its ambient term is the far field's. */
+START_TEST(test_pair_in_strain) {
+  fib_flow fl = {&strain_flow, 0.0, 0.8, 50.0};
+  double prev = 0.0;
+  for (double xi = 1e-2; xi > 1e-5; xi /= 10.0) {
+    double s = 2.0 + xi, r[6] = {0.1, 0.2, -0.5 * s * a, 0.1, 0.2, 0.5 * s * a}, U[6], Uf[6];
+    fib_mobility *m = lub(2, 0, 50.0, &fl), *f = far_rung(2, 0, 50.0, &fl);
+    ck_assert_int_eq(fib_mobility_ambient(m, r, U), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_ambient(f, r, Uf), FIB_SUCCESS);
+    double ref = -0.8 * s * a; /* the ambient's own relative velocity E:dd r */
+    double oma = (U[5] - U[2]) / ref, oma_far = (Uf[5] - Uf[2]) / ref;
+    double A2 = 5.0 / (s * s * s) - 8.0 / pow(s, 5); /* hydro-reference 6, RPY level */
+    ck_assert_double_eq_tol(oma_far, 1.0 - A2, 1e-12);
+    ck_assert_double_le(oma, 5.0 * xi);
+    ck_assert_double_ge(oma, 2.0 * xi);
+    if (prev > 0.0) ck_assert_double_le(fabs(prev / oma / 10.0 - 1.0), 0.1); /* ~ xi */
+    prev = oma;
+    /* the symmetric pair does not drift sideways or spin the flow's way */
+    ck_assert_double_eq_tol(U[0] + U[3], 2.0 * 0.8 * 0.1, 1e-12);
+    fib_mobility_free(m);
+    fib_mobility_free(f);
+  }
+}
+END_TEST
+
+/* Oracle: a neutrally buoyant sphere in shear gdot z next to a wall (Goldman, Cox &
+ * Brenner, Chem. Eng. Sci. 22, 653, 1967, part II, near-contact asymptote as usually
+ * quoted -- not in hydro-reference): U/(gdot a) = 0.7431/(0.6376 - 0.2 ln eps), so the
+ * free bead slows down logarithmically instead of lagging by (5/16)(a/z)^3 only
+ * (the far field: U/(gdot a) -> 5/6 at contact), and the force that holds a bead
+ * fixed at the wall stays finite, 1.7005 x 6 pi eta a gdot a (at contact).  Within 4 %
+ * for eps = 1e-3 ... 1e-5: the singular resistances are exact, but the finite force
+ * and torque on a fixed bead are the far field's (FT level; the force comes out 2-3 %
+ * low), so U drifts from 1 % (1e-3) to 3.5 % (1e-5) below the asymptote. */
+START_TEST(test_wall_shear) {
+  fib_flow sh = {&fib_flow_shear, 0.0, 0.6, 50.0};
+  fib_mobility *m = lub(1, 1, 50.0, &sh), *f = far_rung(1, 1, 50.0, &sh);
+  for (double eps = 1e-3; eps > 5e-6; eps /= 10.0) {
+    double r[3] = {0.2, 0.1, (1.0 + eps) * a}, U[3], Uf[3], M[9];
+    ck_assert_int_eq(fib_mobility_ambient(m, r, U), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_ambient(f, r, Uf), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+    double u = U[0] / (0.6 * a), gcb = 0.7431 / (0.6376 - 0.2 * log(eps));
+    fib_ck_rel(u, gcb, 0.04);
+    ck_assert_double_gt(Uf[0] / (0.6 * a), 0.8);
+    double hold = U[0] / M[0] / (cA * 0.6 * a); /* F = -M^-1 U_amb, x component */
+    fib_ck_rel(hold, 1.7005, 0.04);
+    ck_assert_double_eq_tol(U[1], 0.0, 1e-15);
+    ck_assert_double_eq_tol(U[2], 0.0, 1e-15);
+  }
+  fib_mobility_free(m);
+  fib_mobility_free(f);
+}
+END_TEST
+
+/* Oracle: the rung's equations do not depend on the order of the beads.  The pair
+ * coefficients are kept between the resistance and the ambient term in loop order
+ * (up to 16 per bead; beyond that the ambient term evaluates them again): with the
+ * pair cutoff at 30a about 490 of the 780 pairs of a 40-bead chain are inside it and
+ * kept, at 80a all 780 are inside and none is kept.  Reversing the chain reverses the
+ * loop order; velocities and ambient terms agree to rounding either way. */
+START_TEST(test_bead_order) {
+  enum { NB = 40 };
+  static double r[3 * NB], rr[3 * NB], F[3 * NB], Fr[3 * NB], U[3 * NB], Ur[3 * NB];
+  fib_flow pois = {&fib_flow_poiseuille, 1.0, 0.0, 50.0};
+  unsigned long long seed = 31;
+  chain(NB, 2.1, 10.0, &seed, r);
+  for (size_t k = 0; k < NB; k++)
+    for (int p = 0; p < 3; p++) {
+      rr[3 * k + p] = r[3 * (NB - 1 - k) + p];
+      F[3 * k + p] = sin(0.3 * (double)(3 * k + (size_t)p));
+    }
+  for (size_t k = 0; k < NB; k++)
+    for (int p = 0; p < 3; p++) Fr[3 * k + p] = F[3 * (NB - 1 - k) + p];
+  const double cuts[] = {30.0, 80.0};
+  for (int c = 0; c < 2; c++) {
+    fib_mobility *m = lub(NB, 2, 50.0, &pois);
+    ck_assert_int_eq(fib_lub_set_cutoffs(m, cuts[c], 1.0, 4.0, 1.0), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_velocity(m, r, F, U), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_velocity(m, rr, Fr, Ur), FIB_SUCCESS);
+    double sc = maxabs(U, 3 * NB);
+    for (size_t k = 0; k < NB; k++)
+      for (int p = 0; p < 3; p++)
+        ck_assert_msg(fabs(Ur[3 * k + p] - U[3 * (NB - 1 - k) + p]) <= 1e-11 * sc,
+                      "cutoff %g, bead %zu comp %d: %.15g vs %.15g", cuts[c], k, p, Ur[3 * k + p],
+                      U[3 * (NB - 1 - k) + p]);
+    /* the ambient term alone, too */
+    ck_assert_int_eq(fib_mobility_ambient(m, r, U), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_ambient(m, rr, Ur), FIB_SUCCESS);
+    for (size_t k = 0; k < NB; k++)
+      for (int p = 0; p < 3; p++) ck_assert_double_le(fabs(Ur[3 * k + p] - U[3 * (NB - 1 - k) + p]), 1e-11 * sc);
+    fib_mobility_free(m);
+  }
+}
+END_TEST
+
+/* Oracle: lub_rung.h (valid cutoffs) and physics.md 3 (lub accepts what its
+ * far-field rung accepts, with a one-line reason naming both). */
+START_TEST(test_setter_and_accepts) {
+  fib_mobility *m = lub(2, 0, 50.0, NULL), *f = far_rung(2, 0, 50.0, NULL);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 6.0, 1.0, 4.0, 1.0), FIB_SUCCESS);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 2.5, 1.0, 4.0, 1.0), FIB_ERANGE);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 6.0, -1.0, 4.0, 1.0), FIB_ERANGE);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 6.0, 1.0, 6.5, 1.0), FIB_ERANGE);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, 6.0, 1.0, 1.5, 1.0), FIB_ERANGE);
+  ck_assert_int_eq(fib_lub_set_cutoffs(m, NAN, 1.0, 4.0, 1.0), FIB_ERANGE);
+  ck_assert_int_eq(fib_lub_set_cutoffs(f, 6.0, 1.0, 4.0, 1.0), FIB_EINVAL);
+  ck_assert_int_eq(fib_lub_set_cutoffs(NULL, 6.0, 1.0, 4.0, 1.0), FIB_EINVAL);
+  double r[6] = {0, 0, 1, 1, 0, 1}, R[144];
+  ck_assert_int_eq(fib_lub_resistance(f, r, R), FIB_EINVAL);
+  fib_mobility_free(m);
+  fib_mobility_free(f);
+  const char *kv_ok[] = {"model.rung=lub", NULL};
+  fib_scene *s = fib_test_scene(kv_ok);
+  char msg[512] = "";
+  ck_assert_int_eq(fib_mobility_accepts(&fib_mobility_lub, s, msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_set(s, "channel.h", "4", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_mobility_accepts(&fib_mobility_lub, s, msg, sizeof msg), FIB_EREFUSED);
+  ck_assert_ptr_nonnull(strstr(msg, "lub"));
+  ck_assert_ptr_nonnull(strstr(msg, "rpy-wall2"));
+  ck_assert_ptr_null(strchr(msg, '\n'));
+  fib_scene_free(s);
+  for (long w = 0; w <= 2; w++) ck_assert_ptr_nonnull(fib_lub_far_type(w));
+  ck_assert_ptr_null(fib_lub_far_type(3));
+}
+END_TEST
+
+/* Oracle: physics.md 9 (fiber symmetries) on lub -- the seed's default scene (N = 20,
+ * z0 = 15, rpy-wall2 far field) runs through its 3 flips and ends as max-flips,
+ * with finite tumbling times. */
+START_TEST(test_default_scene_three_flips) {
+  const char *kv[] = {"model.rung=lub", "run.max_flips=3", NULL};
+  fib_scene *s = fib_test_scene(kv);
+  int st = 0;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(run != NULL, "%s", msg);
+  fib_run_hooks hk = {NULL, NULL, NULL, NULL};
+  ck_assert_msg(fib_run_execute(run, &hk, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
+  ck_assert_uint_eq(sum->fiber[0].n_flips, 3);
+  for (int k = 0; k < 2; k++) ck_assert(isfinite(sum->fiber[0].tau[k]) && sum->fiber[0].tau[k] > 0.0);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
+static Suite *lub_suite(void) {
+  Suite *s = suite_create("lub");
+  TCase *tf = tcase_create("functions");
+  tcase_add_test(tf, test_pair_functions_table);
+  tcase_add_test(tf, test_pair_functions_exact_series);
+  tcase_add_test(tf, test_pair_lubrication_asymptotes);
+  tcase_add_test(tf, test_pair_rpy_functions);
+  tcase_add_test(tf, test_wall_functions);
+  suite_add_tcase(s, tf);
+  TCase *tk = tcase_create("far field");
+  tcase_add_test(tk, test_rotation_kernels_are_curls);
+  tcase_add_test(tk, test_far_grand_symmetric_pd);
+  tcase_add_test(tk, test_far_wall_self);
+  suite_add_tcase(s, tk);
+  TCase *tr = tcase_create("rung");
+  tcase_add_test(tr, test_two_spheres_exact);
+  tcase_add_test(tr, test_two_spheres_default_cutoff);
+  tcase_add_test(tr, test_two_spheres_lubrication_limits);
+  tcase_add_test(tr, test_one_wall_exact);
+  tcase_add_test(tr, test_one_wall_lubrication_limits);
+  tcase_add_test(tr, test_equals_far_field_beyond_cutoffs);
+  tcase_add_test(tr, test_walls_far_away);
+  tcase_add_test(tr, test_cutoffs_continuous);
+  tcase_add_loop_test(tr, test_symmetric_positive_definite, 0, 3);
+  tcase_add_test(tr, test_rigid_motion_no_lubrication);
+  tcase_add_test(tr, test_pair_in_strain);
+  tcase_add_test(tr, test_wall_shear);
+  tcase_add_test(tr, test_bead_order);
+  tcase_add_test(tr, test_setter_and_accepts);
+  suite_add_tcase(s, tr);
+  TCase *tl = tcase_create("run");
+  tcase_set_tags(tl, "long");
+  tcase_set_timeout(tl, 600);
+  tcase_add_test(tl, test_default_scene_three_flips);
+  suite_add_tcase(s, tl);
+  return s;
+}
+
+FIB_CHECK_MAIN(lub_suite)
