@@ -219,6 +219,9 @@ def main(argv=None):
             ap.error("%s: no such file" % p)
     os.makedirs(args.outdir, exist_ok=True)
     runs = load_runs(args.files)
+    if args.label:
+        # curves in the order of the labelled value (sweep files hold runs in dispatch order)
+        runs.sort(key=lambda r: (str(type(r[2].get(args.label))), r[2].get(args.label)))
     labels = labels_for(runs, args.label)
     n = args.name
     made = [
