@@ -116,6 +116,10 @@ static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
     "a registered rung or auto", "", "hydrodynamic model (auto: the one modelling the walls)") \
   S("model", "planar", FIB_VALUE_WORD, planar, 0, 0, 0, &PLANAR, "auto", "auto or off",   \
     "", "auto: integrate x-z only when the scene is planar")                              \
+  S("model", "lub_cutoff", FIB_VALUE_REAL, lub_cutoff, R_GE, 3, 0, NULL, "6", ">= 3", "a",  \
+    "lub: pairs with centre distance below this (bead radii) get the near-field correction") \
+  S("model", "lub_wall_cutoff", FIB_VALUE_REAL, lub_wall_cutoff, R_GE | R_LE, 2, 5, NULL, "4", \
+    "in [2, 5]", "a", "lub: beads with centre height below this (bead radii) get the wall correction") \
   S("run", "t_end", FIB_VALUE_REAL, t_end, R_GT, 0, 0, NULL, "20000", "> 0", "d/v_m",     \
     "end time")                                                                           \
   S("run", "dt_out", FIB_VALUE_REAL, dt_out, R_GT, 0, 0, NULL, "10", "> 0 (<= t_end)",    \
