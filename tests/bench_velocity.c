@@ -2,6 +2,7 @@
  * rung for a straight fiber of N beads in the seed's channel (part of
  * `make bench`, not of `make check`: timings are measurements, not tests).
  *
+ * Dense-solve rungs (lub) run up to N = 400 only.
  * Output: one CSV row per (rung, N): microseconds per evaluation, bead pairs
  * per second (N^2/2 pairs an evaluation), and the ratio to `free` at the same N,
  * all measured in this one run. */
@@ -32,6 +33,7 @@ int main(int argc, char **argv) {
     long walls = (T->caps & FIB_MOB_WALL2) ? 2 : (T->caps & FIB_MOB_WALL1) ? 1 : 2;
     for (size_t c = 0; c < nN; c++) {
       size_t n = Ns[c];
+      if (strcmp(T->name, "lub") == 0 && n > 400) continue; /* dense O(N^3) solve */
       double *r = malloc(3 * n * sizeof *r), *F = malloc(3 * n * sizeof *F), *U = malloc(3 * n * sizeof *U);
       fib_mobility *m = fib_mobility_alloc(T, n, walls, h, &flow);
       if (!r || !F || !U || !m) return 1;
@@ -46,6 +48,9 @@ int main(int argc, char **argv) {
       unsigned long reps = 0;
       double t0 = now(), t1;
       do {
+        /* A new configuration each call (bead 1 moves by 1e-9 d back and forth),
+         * so that no rung can reuse work cached for the previous positions. */
+        r[2] += (reps % 2) ? -1e-9 : 1e-9;
         fib_mobility_velocity(m, r, F, U);
         reps++;
         t1 = now();
