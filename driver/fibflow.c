@@ -144,33 +144,6 @@ static int parse_args(int argc, char **argv, options *o) {
   return 0;
 }
 
-/* argv joined by spaces, shell-quoted where needed (so it can be re-run). */
-static char *join_command_line(int argc, char **argv) {
-  size_t n = 1;
-  for (int i = 0; i < argc; i++) n += 4 * strlen(argv[i]) + 3;
-  char *s = malloc(n), *p = s;
-  if (!s) return NULL;
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    int plain = *a != '\0';
-    for (const char *c = a; *c; c++)
-      if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%", *c))
-        plain = 0;
-    if (i) *p++ = ' ';
-    if (plain) {
-      p += sprintf(p, "%s", a);
-      continue;
-    }
-    *p++ = '\'';
-    for (const char *c = a; *c; c++) {
-      if (*c == '\'') p += sprintf(p, "'\\''");
-      else *p++ = *c;
-    }
-    *p++ = '\'';
-  }
-  *p = '\0';
-  return s;
-}
 
 static void print_help(void) {
   fputs(usage_line, stdout);
@@ -441,7 +414,7 @@ int main(int argc, char **argv) {
     if (o.mobility) {
       code = print_mobility(&o, ini);
     } else {
-      char *cl = join_command_line(argc, argv);
+      char *cl = scene_ini_command_line(argc, argv);
       code = cl ? run_scene(&o, ini, cl) : fail(EXIT_INTERNAL, "fibflow: out of memory");
       free(cl);
     }

@@ -176,32 +176,6 @@ static int parse_args(int argc, char **argv, options *o, int loud) {
   return 0;
 }
 
-static char *join_command_line(int argc, char **argv) {
-  size_t n = 1;
-  for (int i = 0; i < argc; i++) n += 4 * strlen(argv[i]) + 3;
-  char *s = malloc(n), *p = s;
-  if (!s) return NULL;
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    int plain = *a != '\0';
-    for (const char *c = a; *c; c++)
-      if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%", *c))
-        plain = 0;
-    if (i) *p++ = ' ';
-    if (plain) {
-      p += sprintf(p, "%s", a);
-      continue;
-    }
-    *p++ = '\'';
-    for (const char *c = a; *c; c++) {
-      if (*c == '\'') p += sprintf(p, "'\\''");
-      else *p++ = *c;
-    }
-    *p++ = '\'';
-  }
-  *p = '\0';
-  return s;
-}
 
 static void print_help(void) {
   fputs(usage_line, stdout);
@@ -1598,7 +1572,7 @@ int main(int argc, char **argv) {
   install_signals();
 
   if (g_rank == 0) {
-    char *cl = join_command_line(argc, argv);
+    char *cl = scene_ini_command_line(argc, argv);
     size_t nq = 0, before = 0;
     for (size_t q = 0; q < n; q++)
       if (!out.done[order[q]]) order[nq++] = order[q];

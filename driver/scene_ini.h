@@ -95,4 +95,9 @@ const char *scene_ini_text(const scene_ini *ini);
 int scene_ini_origin(const scene_ini *ini, const char *key, const char **source, int *line,
                      const char **value);
 
+/* The program's argv joined by spaces and shell-quoted where needed, so the
+ * command can be re-run from the provenance it is written to.  Newly allocated
+ * (free it); NULL when out of memory. */
+char *scene_ini_command_line(int argc, char **argv);
+
 #endif
