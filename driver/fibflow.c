@@ -27,8 +27,6 @@
 #include "fibflow.h"
 #include "scene_ini.h"
 
-#define EXIT_BAD_INPUT 2
-#define EXIT_INTERNAL 1
 #define MOBILITY_BEADS_MAX 1000 /* the dense matrix has 9 B^2 entries */
 
 /* The embedded default scene (physics.md section 10): the defaults, stopped
@@ -72,25 +70,7 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Every error of the program is one line on stderr; returns code. */
-static int fail(int code, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static int fail(int code, const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-  fputc('\n', stderr);
-  return code;
-}
 
-/* Input problems exit 2; out of memory and internal errors exit 1. */
-static int exit_code(int status) {
-  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
-}
 
 /* ---- the command line ------------------------------------------------------ */
 
@@ -122,20 +102,20 @@ static int parse_args(int argc, char **argv, options *o) {
         o->quiet = 1;
       } else if (strcmp(a, "--set") == 0 || strncmp(a, "--set=", 6) == 0) {
         val = a[5] == '=' ? a + 6 : (i + 1 < argc ? argv[++i] : NULL);
-        if (!val) return fail(EXIT_BAD_INPUT, "fibflow: --set needs section.key=value");
+        if (!val) return driver_say(EXIT_BAD_INPUT, "fibflow: --set needs section.key=value");
         o->sets[o->n_sets++] = val;
       } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0 ||
                  strncmp(a, "--output=", 9) == 0) {
         val = a[1] == '-' && a[8] == '=' ? a + 9 : (i + 1 < argc ? argv[++i] : NULL);
-        if (!val) return fail(EXIT_BAD_INPUT, "fibflow: %s needs a file name", a);
+        if (!val) return driver_say(EXIT_BAD_INPUT, "fibflow: %s needs a file name", a);
         if (o->mobility)
-          return fail(EXIT_BAD_INPUT, "fibflow mobility: %s: not an option here (it prints to stdout)", a);
+          return driver_say(EXIT_BAD_INPUT, "fibflow mobility: %s: not an option here (it prints to stdout)", a);
         o->out = val;
       } else {
-        return fail(EXIT_BAD_INPUT, "fibflow: unknown option \"%s\" (see fibflow --help)", a);
+        return driver_say(EXIT_BAD_INPUT, "fibflow: unknown option \"%s\" (see fibflow --help)", a);
       }
     } else if (o->scene_file) {
-      return fail(EXIT_BAD_INPUT, "fibflow: %s: a second scene file (one only; the first is %s)", a,
+      return driver_say(EXIT_BAD_INPUT, "fibflow: %s: a second scene file (one only; the first is %s)", a,
                   o->scene_file);
     } else {
       o->scene_file = a;
@@ -196,7 +176,7 @@ static void print_help(void) {
 static int load_scene(const options *o, scene_ini **out) {
   char msg[2048];
   scene_ini *ini = scene_ini_alloc();
-  if (!ini) return fail(EXIT_INTERNAL, "fibflow: out of memory");
+  if (!ini) return driver_say(EXIT_INTERNAL, "fibflow: out of memory");
   int st = o->scene_file ? scene_ini_read_file(ini, o->scene_file, msg, sizeof msg)
                          : scene_ini_read_text(ini, default_scene_name, default_scene, msg,
                                                sizeof msg);
@@ -205,7 +185,7 @@ static int load_scene(const options *o, scene_ini **out) {
   if (!st) st = scene_ini_validate(ini, msg, sizeof msg);
   if (st) {
     scene_ini_free(ini);
-    return fail(exit_code(st), "%s", msg);
+    return driver_say(driver_exit_code(st), "%s", msg);
   }
   *out = ini;
   return 0;
@@ -218,21 +198,21 @@ static int print_mobility(const options *o, scene_ini *ini) {
   char msg[1024];
   size_t B = fib_scene_beads(s), d = 3 * B;
   if (B > MOBILITY_BEADS_MAX) {
-    return fail(EXIT_BAD_INPUT, "fibflow mobility: %zu beads: at most %d (the matrix has 9 B^2 entries)", B, MOBILITY_BEADS_MAX);
+    return driver_say(EXIT_BAD_INPUT, "fibflow mobility: %zu beads: at most %d (the matrix has 9 B^2 entries)", B, MOBILITY_BEADS_MAX);
   }
   int st;
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
-  if (!run) return fail(exit_code(st), "fibflow: %s", msg);
+  if (!run) return driver_say(driver_exit_code(st), "fibflow: %s", msg);
   const fib_mobility *m = fib_run_mobility(run);
   double *r = malloc(d * sizeof *r), *M = malloc(d * d * sizeof *M), *U = malloc(d * sizeof *U);
   int code = 0;
   if (!r || !M || !U) {
-    code = fail(EXIT_INTERNAL, "fibflow: out of memory");
+    code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
     goto done;
   }
   fib_scene_initial_positions(s, r);
   if ((st = fib_mobility_assemble(m, r, M)) || (st = fib_mobility_ambient(m, r, U))) {
-    code = fail(EXIT_INTERNAL, "fibflow mobility: the rung failed: %s", fib_strerror(st));
+    code = driver_say(EXIT_INTERNAL, "fibflow mobility: the rung failed: %s", fib_strerror(st));
     goto done;
   }
   printf("# fibflow mobility: U = M F + U_amb at the initial configuration\n");
@@ -253,7 +233,7 @@ static int print_mobility(const options *o, scene_ini *ini) {
   for (size_t i = 0; i < B; i++)
     printf("ambient %zu %.17g %.17g %.17g\n", i + 1, U[3 * i], U[3 * i + 1], U[3 * i + 2]);
   if (fflush(stdout) || ferror(stdout))
-    code = fail(EXIT_INTERNAL, "fibflow mobility: cannot write the output: %s", strerror(errno));
+    code = driver_say(EXIT_INTERNAL, "fibflow mobility: cannot write the output: %s", strerror(errno));
 done:
   free(r);
   free(M);
@@ -353,7 +333,7 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   /* Allocate the run before anything is created: a scene the run cannot
    * take is still bad input with nothing written. */
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
-  if (!run) return fail(exit_code(st), "fibflow: %s", msg);
+  if (!run) return driver_say(driver_exit_code(st), "fibflow: %s", msg);
 
   /* From here a signal ends the run properly instead of killing the process. */
   install_signals();
@@ -362,7 +342,7 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   if (!w) {
     fib_run_free(run);
     scene_ini_report(ini, "output.file", st, why, msg, sizeof msg);
-    return fail(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
+    return driver_say(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
   }
   driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
   d.t_last_print = d.t_start;
@@ -375,9 +355,9 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   int fst = fib_h5_finish(w, sum, fmsg, sizeof fmsg);
   int cst = fib_h5_close(w, cmsg, sizeof cmsg);
   int code = 0;
-  if (rst) code = fail(EXIT_INTERNAL, "fibflow: the run failed: %s", msg[0] ? msg : fib_strerror(rst));
-  else if (fst) code = fail(EXIT_INTERNAL, "fibflow: %s", fmsg);
-  else if (cst) code = fail(EXIT_INTERNAL, "fibflow: %s", cmsg);
+  if (rst) code = driver_say(EXIT_INTERNAL, "fibflow: the run failed: %s", msg[0] ? msg : fib_strerror(rst));
+  else if (fst) code = driver_say(EXIT_INTERNAL, "fibflow: %s", fmsg);
+  else if (cst) code = driver_say(EXIT_INTERNAL, "fibflow: %s", cmsg);
   if (!o->quiet && !cst) print_summary(&d, sum, s->output_file);
   fib_run_free(run);
   return code;
@@ -396,7 +376,7 @@ int main(int argc, char **argv) {
   options o;
   memset(&o, 0, sizeof o);
   o.sets = malloc((size_t)(argc > 0 ? argc : 1) * sizeof *o.sets);
-  if (!o.sets) return fail(EXIT_INTERNAL, "fibflow: out of memory");
+  if (!o.sets) return driver_say(EXIT_INTERNAL, "fibflow: out of memory");
   int code = parse_args(argc, argv, &o);
   if (code) {
     free(o.sets);
@@ -415,7 +395,7 @@ int main(int argc, char **argv) {
       code = print_mobility(&o, ini);
     } else {
       char *cl = scene_ini_command_line(argc, argv);
-      code = cl ? run_scene(&o, ini, cl) : fail(EXIT_INTERNAL, "fibflow: out of memory");
+      code = cl ? run_scene(&o, ini, cl) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
       free(cl);
     }
   }

@@ -57,8 +57,6 @@
 #include "scene_ini.h"
 #include "sweep.h"
 
-#define EXIT_BAD_INPUT 2
-#define EXIT_INTERNAL 1
 #define FILE_MAX_BYTES (1L << 20)
 #define CHUNK_BYTES (1 << 28) /* 256 MiB per MPI message: far inside int counts */
 #define POLL_NS 2000000L      /* rank 0 sleeps 2 ms between probes */
@@ -102,24 +100,7 @@ static void sleep_ns(long ns) {
   nanosleep(&ts, NULL);
 }
 
-/* One line on stderr; returns code. */
-static int say(int code, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static int say(int code, const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-  fputc('\n', stderr);
-  return code;
-}
 
-static int exit_code(int status) {
-  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
-}
 
 static void format_duration(double s, char *buf, size_t len) {
   if (!(s >= 0) || s > 1e8) snprintf(buf, len, "?");
@@ -154,16 +135,16 @@ static int parse_args(int argc, char **argv, options *o, int loud) {
                strncmp(a, "--output=", 9) == 0) {
         const char *val = a[1] == '-' && a[8] == '=' ? a + 9 : (i + 1 < argc ? argv[++i] : NULL);
         if (!val || !*val) {
-          if (loud) say(0, PROG ": %s needs a file name", a);
+          if (loud) driver_say(0, PROG ": %s needs a file name", a);
           return EXIT_BAD_INPUT;
         }
         o->out = val;
       } else {
-        if (loud) say(0, PROG ": unknown option \"%s\" (see " PROG " --help)", a);
+        if (loud) driver_say(0, PROG ": unknown option \"%s\" (see " PROG " --help)", a);
         return EXIT_BAD_INPUT;
       }
     } else if (o->sweep_file) {
-      if (loud) say(0, PROG ": %s: a second sweep file (one only; the first is %s)", a, o->sweep_file);
+      if (loud) driver_say(0, PROG ": %s: a second sweep file (one only; the first is %s)", a, o->sweep_file);
       return EXIT_BAD_INPUT;
     } else {
       o->sweep_file = a;
@@ -232,10 +213,10 @@ static int agree(int code, const char *msg) {
   MPI_Bcast(&c0, 1, MPI_INT, 0, MPI_COMM_WORLD);
   MPI_Allreduce(&code, &cmax, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
   if (c0) {
-    if (g_rank == 0 && msg && *msg) say(0, "%s", msg);
+    if (g_rank == 0 && msg && *msg) driver_say(0, "%s", msg);
     return c0;
   }
-  if (cmax && code && msg && *msg) say(0, PROG ": rank %d: %s", g_rank, msg);
+  if (cmax && code && msg && *msg) driver_say(0, PROG ": rank %d: %s", g_rank, msg);
   return cmax;
 }
 
@@ -904,7 +885,7 @@ static int open_output(outfile *o, const options *opt, const sweep *sw, const ch
     }
     int st = scan_runs(o, sw, !read_only, msg, len);
     if (st) {
-      code = exit_code(st);
+      code = driver_exit_code(st);
       goto out;
     }
     if (!read_only && H5Lexists(o->file, "summary", H5P_DEFAULT) > 0 &&
@@ -1245,14 +1226,14 @@ static void take(master *M, const unsigned char *p, size_t n, long expect) {
   if (decode(p, n, &R) != 0 || R.run < 0 || (size_t)R.run >= M->total ||
       (expect >= 0 && R.run != expect)) {
     end_line(M);
-    say(0, PROG ": a malformed result arrived (run %ld): internal failure", R.run + 1);
+    driver_say(0, PROG ": a malformed result arrived (run %ld): internal failure", R.run + 1);
     M->fatal = 1;
     result_free(&R);
     return;
   }
   if (!R.ok) {
     end_line(M);
-    say(0, PROG ": run %ld (%s), rank %d on %s: %s", R.run + 1, sweep_id(M->sw, (size_t)R.run),
+    driver_say(0, PROG ": run %ld (%s), rank %d on %s: %s", R.run + 1, sweep_id(M->sw, (size_t)R.run),
         R.rank, R.host, R.msg);
     M->lost++;
   } else {
@@ -1260,7 +1241,7 @@ static void take(master *M, const unsigned char *p, size_t n, long expect) {
     if (!M->fatal) {
       if (write_run(M->out, M->sw, &R, M->text, M->command_line, msg, sizeof msg) != 0) {
         end_line(M);
-        say(0, PROG ": %s", msg);
+        driver_say(0, PROG ": %s", msg);
         M->fatal = 1;
       } else if (R.sum.end != FIB_END_INTERRUPTED) {
         M->done_now++;
@@ -1279,7 +1260,7 @@ static void run_serial(master *M, const size_t *queue, size_t nq) {
     compute(M->sw, queue[q], &b);
     if (b.oom) {
       end_line(M);
-      say(0, PROG ": run %zu: out of memory for its result", queue[q] + 1);
+      driver_say(0, PROG ": run %zu: out of memory for its result", queue[q] + 1);
       M->lost++;
       continue;
     }
@@ -1313,7 +1294,7 @@ static void run_master(master *M, const size_t *queue, size_t nq) {
   int nw = g_size - 1;
   long *busy = malloc((size_t)nw * sizeof *busy);
   if (!busy) {
-    say(0, PROG ": out of memory");
+    driver_say(0, PROG ": out of memory");
     M->fatal = 1;
   }
   size_t next = 0;
@@ -1371,7 +1352,7 @@ static void run_master(master *M, const size_t *queue, size_t nq) {
     if (got == 0) take(M, buf, (size_t)head[1], was);
     else {
       end_line(M);
-      say(0, PROG ": run %ld: out of memory for its result", was + 1);
+      driver_say(0, PROG ": run %ld: out of memory for its result", was + 1);
       M->lost++;
     }
     free(buf);
@@ -1508,11 +1489,11 @@ int main(int argc, char **argv) {
     st = read_sweep_text(opt.sweep_file, &text, msg, sizeof msg);
     if (!st) tlen = strlen(text);
   }
-  code = agree(st ? exit_code(st) : 0, msg);
+  code = agree(st ? driver_exit_code(st) : 0, msg);
   if (code) goto finalize;
   MPI_Bcast(&tlen, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
   if (g_rank != 0 && !(text = malloc((size_t)tlen + 1))) {
-    say(0, PROG ": rank %d: out of memory", g_rank);
+    driver_say(0, PROG ": rank %d: out of memory", g_rank);
     MPI_Abort(MPI_COMM_WORLD, EXIT_INTERNAL);
   }
   MPI_Bcast(text, (int)tlen, MPI_CHAR, 0, MPI_COMM_WORLD);
@@ -1531,7 +1512,7 @@ int main(int argc, char **argv) {
     out_path = scene_ini_scene(ini)->output_file;
   if (!st && !out_path && !opt.dry_run)
     st = fib_error_raise(FIB_EVALUE, msg, sizeof msg, PROG ": no output file: give -o OUT.h5");
-  code = agree(st ? exit_code(st) : 0, msg);
+  code = agree(st ? driver_exit_code(st) : 0, msg);
   if (code) goto cleanup;
 
   size_t n = sweep_runs(sw);
@@ -1589,7 +1570,7 @@ int main(int argc, char **argv) {
     M.t0 = now_s();
     M.tty = isatty(STDERR_FILENO);
     if (!opt.quiet)
-      say(0, PROG ": %zu runs (%zu to run, %zu complete in %s), %d rank%s%s", n, nq, before,
+      driver_say(0, PROG ": %zu runs (%zu to run, %zu complete in %s), %d rank%s%s", n, nq, before,
           out_path, g_size, g_size == 1 ? "" : "s",
           g_size == 1 ? "" : " (rank 0 schedules and writes)");
     if (g_size == 1) run_serial(&M, order, nq);
@@ -1597,10 +1578,10 @@ int main(int argc, char **argv) {
     end_line(&M);
     size_t n_complete = 0, n_failed = 0;
     int wst = M.fatal ? 0 : write_summary(&out, sw, &n_complete, &n_failed, msg, sizeof msg);
-    if (wst) say(0, PROG ": %s", msg);
+    if (wst) driver_say(0, PROG ": %s", msg);
     if (close_output(&out) != 0 && !M.fatal && !wst) {
       char why[160];
-      say(0, PROG ": %s: close: %s", out_path, h5_reason(why));
+      driver_say(0, PROG ": %s: close: %s", out_path, h5_reason(why));
       M.fatal = 1;
     }
     if (M.fatal || wst) code = EXIT_INTERNAL;
@@ -1608,13 +1589,13 @@ int main(int argc, char **argv) {
     else if (M.lost) code = EXIT_INTERNAL;
     if (!opt.quiet || code) {
       if (code == EXIT_INTERNAL && !M.lost)
-        say(0, PROG ": stopped by an internal failure: %zu of %zu runs complete in %s", n_complete,
+        driver_say(0, PROG ": stopped by an internal failure: %zu of %zu runs complete in %s", n_complete,
             n, out_path);
       else if (code > 128)
-        say(0, PROG ": interrupted: %zu of %zu runs complete in %s; continue with --resume",
+        driver_say(0, PROG ": interrupted: %zu of %zu runs complete in %s; continue with --resume",
             n_complete, n, out_path);
       else
-        say(0, PROG ": %zu of %zu runs complete (%zu now, %zu before), %zu failed%s%s; wrote %s",
+        driver_say(0, PROG ": %zu of %zu runs complete (%zu now, %zu before), %zu failed%s%s; wrote %s",
             n_complete, n, M.done_now, before, n_failed, M.lost ? ", internal failures: " : "",
             M.lost ? "see above" : "", out_path);
     }

@@ -585,3 +585,16 @@ char *scene_ini_command_line(int argc, char **argv) {
   *p = '\0';
   return s;
 }
+
+int driver_say(int code, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+  return code;
+}
+
+int driver_exit_code(int status) {
+  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
+}

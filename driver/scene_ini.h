@@ -100,4 +100,20 @@ int scene_ini_origin(const scene_ini *ini, const char *key, const char **source,
  * (free it); NULL when out of memory. */
 char *scene_ini_command_line(int argc, char **argv);
 
+/* Exit statuses shared by both programs: 2 bad input, 1 internal failure. */
+#define EXIT_BAD_INPUT 2
+#define EXIT_INTERNAL 1
+
+/* Print one line (fmt, printf-style, plus a newline) on stderr; returns code, so
+ * that `return driver_say(EXIT_BAD_INPUT, "...")` reads as what it does. */
+int driver_say(int code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* The exit status of a library status: out of memory and internal errors are
+ * internal failures (1), everything else is bad input (2). */
+int driver_exit_code(int status);
+
 #endif
