@@ -267,48 +267,6 @@ static int read_sweep_text(const char *path, char **text, char *msg, size_t len)
 
 /* ---- HDF5 helpers (rank 0) -------------------------------------------------- */
 
-static hid_t str_type(size_t n, int utf8) {
-  hid_t t = H5Tcopy(H5T_C_S1);
-  if (t < 0) return t;
-  if (H5Tset_size(t, n) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 ||
-      H5Tset_cset(t, utf8 ? H5T_CSET_UTF8 : H5T_CSET_ASCII) < 0) {
-    H5Tclose(t);
-    return -1;
-  }
-  return t;
-}
-
-static int put_attr(hid_t obj, const char *name, hid_t ft, hid_t mt, const void *v) {
-  int rc = -1;
-  hid_t sp = H5Screate(H5S_SCALAR), a = -1;
-  if (sp < 0) return -1;
-  if (H5Aexists(obj, name) > 0 && H5Adelete(obj, name) < 0) goto out;
-  if ((a = H5Acreate2(obj, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT)) < 0) goto out;
-  rc = H5Awrite(a, mt, v) < 0 ? -1 : 0;
-out:
-  if (a >= 0 && H5Aclose(a) < 0) rc = -1;
-  H5Sclose(sp);
-  return rc;
-}
-static int put_f64(hid_t o, const char *n, double x) {
-  return put_attr(o, n, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &x);
-}
-static int put_i64(hid_t o, const char *n, long long i) {
-  int64_t v = (int64_t)i;
-  return put_attr(o, n, H5T_STD_I64LE, H5T_NATIVE_INT64, &v);
-}
-static int put_i32(hid_t o, const char *n, int i) {
-  int32_t v = (int32_t)i;
-  return put_attr(o, n, H5T_STD_I32LE, H5T_NATIVE_INT32, &v);
-}
-static int put_str(hid_t o, const char *n, const char *s, int utf8) {
-  hid_t t = str_type(strlen(s) + 1, utf8);
-  if (t < 0) return -1;
-  int rc = put_attr(o, n, t, t, s);
-  H5Tclose(t);
-  return rc;
-}
-
 static int get_attr(hid_t obj, const char *name, hid_t mt, void *v) {
   if (H5Aexists(obj, name) <= 0) return -1;
   hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
@@ -330,7 +288,7 @@ static int get_str(hid_t obj, const char *name, char *buf, size_t len) {
   size_t n = H5Tget_size(ft);
   char *tmp = malloc(n + 1);
   if (!tmp) goto out;
-  if ((mt = str_type(n, 0)) >= 0 && H5Aread(a, mt, tmp) >= 0) {
+  if ((mt = fib_h5_string_type(n, 0)) >= 0 && H5Aread(a, mt, tmp) >= 0) {
     tmp[n] = '\0';
     snprintf(buf, len, "%s", tmp);
     rc = 0;
@@ -355,7 +313,7 @@ static hid_t dcpl_plain(void) {
 /* A scalar fixed-length UTF-8 string dataset (the sweep text: no size limit). */
 static int put_text(hid_t loc, const char *name, const char *s) {
   int rc = -1;
-  hid_t t = str_type(strlen(s) + 1, 1), sp = H5Screate(H5S_SCALAR), p = dcpl_plain(), d = -1;
+  hid_t t = fib_h5_string_type(strlen(s) + 1, 1), sp = H5Screate(H5S_SCALAR), p = dcpl_plain(), d = -1;
   if (t >= 0 && sp >= 0 && p >= 0 &&
       (d = H5Dcreate2(loc, name, t, sp, H5P_DEFAULT, p, H5P_DEFAULT)) >= 0)
     rc = H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, s) < 0 ? -1 : 0;
@@ -373,7 +331,7 @@ static char *get_text(hid_t loc, const char *name) {
   if (d < 0) return NULL;
   if ((ft = H5Dget_type(d)) >= 0 && H5Tget_class(ft) == H5T_STRING && H5Tis_variable_str(ft) == 0) {
     size_t n = H5Tget_size(ft);
-    if ((s = malloc(n + 1)) && (mt = str_type(n, 1)) >= 0 &&
+    if ((s = malloc(n + 1)) && (mt = fib_h5_string_type(n, 1)) >= 0 &&
         H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, s) >= 0) {
       s[n] = '\0';
     } else {
@@ -408,7 +366,7 @@ static int put_column_str(hid_t g, const char *name, char *const *s, size_t n) {
   char *buf = calloc(n, w);
   if (!buf) return -1;
   for (size_t i = 0; i < n; i++) memcpy(buf + i * w, s[i], strlen(s[i]));
-  hid_t t = str_type(w, 0);
+  hid_t t = fib_h5_string_type(w, 0);
   int rc = t < 0 ? -1 : put_column(g, name, t, t, n, buf);
   if (t >= 0) H5Tclose(t);
   free(buf);
@@ -913,9 +871,9 @@ static int open_output(outfile *o, const options *opt, const sweep *sw, const ch
     char *keys = keys_text(sw, 0), *zip = keys_text(sw, 1);
     hid_t g = H5Gcreate2(o->file, "sweep", H5P_DEFAULT, o->gcpl, H5P_DEFAULT);
     int bad = !keys || !zip || g < 0 || put_text(g, "sweep_text", text) < 0 ||
-              put_str(g, "sweep_hash", hash, 0) < 0 ||
-              put_i64(g, "n_runs", (long long)sweep_runs(sw)) < 0 ||
-              put_str(g, "keys", keys, 0) < 0 || put_str(g, "zip_keys", zip, 0) < 0;
+              fib_h5_attr_str(g, "sweep_hash", hash, 0) < 0 ||
+              fib_h5_attr_i64(g, "n_runs", (long long)sweep_runs(sw)) < 0 ||
+              fib_h5_attr_str(g, "keys", keys, 0) < 0 || fib_h5_attr_str(g, "zip_keys", zip, 0) < 0;
     free(keys);
     free(zip);
     if (g >= 0) H5Gclose(g);
@@ -1013,16 +971,16 @@ static int write_run(outfile *o, const sweep *sw, const result *R, const char *t
     goto out;
   }
   for (size_t i = 0; i < ne; i++)
-    if (put_f64(par, eq[i].key, eq[i].x) < 0) {
+    if (fib_h5_attr_f64(par, eq[i].key, eq[i].x) < 0) {
       fib_error_raise(FIB_EIO, msg, len, "%s: /runs/%s/parameters: %s", o->path, id, h5_reason(why));
       goto out;
     }
-  if (put_i32(pv, "sweep_rank", R->rank) < 0 || put_str(pv, "sweep_host", R->host, 0) < 0) {
+  if (fib_h5_attr_i32(pv, "sweep_rank", R->rank) < 0 || fib_h5_attr_str(pv, "sweep_host", R->host, 0) < 0) {
     fib_error_raise(FIB_EIO, msg, len, "%s: /runs/%s provenance: %s", o->path, id, h5_reason(why));
     goto out;
   }
   /* Last: complete = 1 (not for an interrupted run, which --resume redoes). */
-  if (R->sum.end != FIB_END_INTERRUPTED && put_i32(g, "complete", 1) < 0) {
+  if (R->sum.end != FIB_END_INTERRUPTED && fib_h5_attr_i32(g, "complete", 1) < 0) {
     fib_error_raise(FIB_EIO, msg, len, "%s: /runs/%s complete: %s", o->path, id, h5_reason(why));
     goto out;
   }
@@ -1157,7 +1115,7 @@ static int write_summary(outfile *o, const sweep *sw, size_t *n_complete, size_t
     goto h5err;
   if (*n_complete == n) {
     hid_t g = H5Gopen2(o->file, "sweep", H5P_DEFAULT);
-    int bad = g < 0 || put_i32(g, "complete", 1) < 0;
+    int bad = g < 0 || fib_h5_attr_i32(g, "complete", 1) < 0;
     if (g >= 0) H5Gclose(g);
     if (bad) goto h5err;
   }

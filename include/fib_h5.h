@@ -54,4 +54,18 @@ int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len);
  * Returns 0 or FIB_EIO (msg says why).  w is freed in every case; NULL does nothing. */
 int fib_h5_close(fib_h5 *w, char *msg, size_t len);
 
+/* Attribute helpers for callers that add to a fibflow tree (fibflow-sweep): a
+ * scalar attribute `name` on obj, replacing one of the same name, in the file
+ * types the writer uses (little-endian f64, int64, int32; strings fixed-length,
+ * NUL-terminated, ASCII or UTF-8 when utf8 != 0; s = NULL writes "").
+ * Return 0, or < 0 on an HDF5 failure. */
+int fib_h5_attr_f64(hid_t obj, const char *name, double x);
+int fib_h5_attr_i64(hid_t obj, const char *name, long long i);
+int fib_h5_attr_i32(hid_t obj, const char *name, int i);
+int fib_h5_attr_str(hid_t obj, const char *name, const char *s, int utf8);
+
+/* A fixed-length string type of n bytes (NUL-terminated, ASCII or UTF-8) for
+ * reading and writing such strings; the caller closes it (H5Tclose).  < 0 on failure. */
+hid_t fib_h5_string_type(size_t n, int utf8);
+
 #endif

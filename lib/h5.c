@@ -144,7 +144,7 @@ static void copy_msg(char *msg, size_t len, const char *src) {
 
 /* ---- small HDF5 helpers (each returns < 0 on failure, closes what it opened) */
 
-static hid_t str_type(size_t n, int utf8) {
+hid_t fib_h5_string_type(size_t n, int utf8) {
   hid_t t = H5Tcopy(H5T_C_S1);
   if (t < 0) return t;
   if (H5Tset_size(t, n) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 ||
@@ -155,12 +155,14 @@ static hid_t str_type(size_t n, int utf8) {
   return t;
 }
 
-/* Scalar attribute of file type ftype from memory type mtype. */
+/* Scalar attribute of file type ftype from memory type mtype, replacing one of
+ * the same name (so the sweep program can rewrite attributes it wrote). */
 static herr_t attr_put(hid_t obj, const char *name, hid_t ftype, hid_t mtype,
                        const void *val) {
   herr_t rc = -1;
   hid_t sp = H5Screate(H5S_SCALAR), a = -1;
   if (sp < 0) return -1;
+  if (H5Aexists(obj, name) > 0 && H5Adelete(obj, name) < 0) goto out;
   a = H5Acreate2(obj, name, ftype, sp, H5P_DEFAULT, H5P_DEFAULT);
   if (a < 0) goto out;
   rc = H5Awrite(a, mtype, val);
@@ -170,23 +172,23 @@ out:
   return rc;
 }
 
-static herr_t attr_f64(hid_t obj, const char *name, double x) {
+int fib_h5_attr_f64(hid_t obj, const char *name, double x) {
   return attr_put(obj, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &x);
 }
 
-static herr_t attr_i64(hid_t obj, const char *name, long long i) {
+int fib_h5_attr_i64(hid_t obj, const char *name, long long i) {
   int64_t v = (int64_t)i;
   return attr_put(obj, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &v);
 }
 
-static herr_t attr_i32(hid_t obj, const char *name, int i) {
+int fib_h5_attr_i32(hid_t obj, const char *name, int i) {
   int32_t v = (int32_t)i;
   return attr_put(obj, name, H5T_STD_I32LE, H5T_NATIVE_INT32, &v);
 }
 
-static herr_t attr_str_cs(hid_t obj, const char *name, const char *s, int utf8) {
+int fib_h5_attr_str(hid_t obj, const char *name, const char *s, int utf8) {
   if (!s) s = "";
-  hid_t t = str_type(strlen(s) + 1, utf8);
+  hid_t t = fib_h5_string_type(strlen(s) + 1, utf8);
   if (t < 0) return -1;
   herr_t rc = attr_put(obj, name, t, t, s);
   if (H5Tclose(t) < 0) rc = -1;
@@ -194,7 +196,7 @@ static herr_t attr_str_cs(hid_t obj, const char *name, const char *s, int utf8) 
 }
 
 static herr_t attr_str(hid_t obj, const char *name, const char *s) {
-  return attr_str_cs(obj, name, s, 0);
+  return fib_h5_attr_str(obj, name, s, 0);
 }
 
 /* 1-D attribute of n elements. */
@@ -213,7 +215,7 @@ static herr_t attr_array(hid_t obj, const char *name, hid_t ftype, hid_t mtype,
 /* A scalar fixed-length string dataset (long texts; see TEXT_ATTR_MAX). */
 static herr_t text_dataset(hid_t loc, const char *name, const char *s) {
   herr_t rc = -1;
-  hid_t t = str_type(strlen(s) + 1, 1), sp = -1, dcpl = -1, d = -1;
+  hid_t t = fib_h5_string_type(strlen(s) + 1, 1), sp = -1, dcpl = -1, d = -1;
   if (t < 0) return -1;
   if ((sp = H5Screate(H5S_SCALAR)) < 0) goto out;
   if ((dcpl = H5Pcreate(H5P_DATASET_CREATE)) < 0) goto out;
@@ -232,7 +234,7 @@ out:
 /* Free text: an attribute, or a dataset when it is too long for one. */
 static herr_t put_text(hid_t loc, const char *name, const char *s) {
   if (!s) s = "";
-  if (strlen(s) < TEXT_ATTR_MAX) return attr_str_cs(loc, name, s, 1);
+  if (strlen(s) < TEXT_ATTR_MAX) return fib_h5_attr_str(loc, name, s, 1);
   return text_dataset(loc, name, s);
 }
 
@@ -361,13 +363,13 @@ static int write_particles(fib_h5 *w, const fib_scene *s) {
   }
   /* H5MD 1.1 box: dimension and boundary are required; no edges, since no
    * boundary is periodic (the walls are physics, not box boundaries). */
-  if ((box = group_new(w, fg, "box")) < 0 || attr_i32(box, "dimension", 3) < 0) {
+  if ((box = group_new(w, fg, "box")) < 0 || fib_h5_attr_i32(box, "dimension", 3) < 0) {
     h5_fail(w, "write particles/fiber/box");
     goto out;
   }
   {
     const char boundary[3][5] = {"none", "none", "none"};
-    if ((bt = str_type(5, 0)) < 0 || attr_array(box, "boundary", bt, bt, 3, boundary) < 0) {
+    if ((bt = fib_h5_string_type(5, 0)) < 0 || attr_array(box, "boundary", bt, bt, 3, boundary) < 0) {
       h5_fail(w, "write particles/fiber/box/boundary");
       goto out;
     }
@@ -521,8 +523,8 @@ static int write_parameters(fib_h5 *w, const fib_scene *s, const fib_provenance 
       goto out;
     }
     switch (v.kind) {
-    case FIB_VALUE_INT: hr = attr_i64(g, v.key, v.i); break;
-    case FIB_VALUE_REAL: hr = attr_f64(g, v.key, v.x); break;
+    case FIB_VALUE_INT: hr = fib_h5_attr_i64(g, v.key, v.i); break;
+    case FIB_VALUE_REAL: hr = fib_h5_attr_f64(g, v.key, v.x); break;
     case FIB_VALUE_WORD: {
       /* The contract: model.rung holds the rung that ran, never "auto". */
       const char *word = v.s;
@@ -786,9 +788,9 @@ static int write_fiber(fib_h5 *w, hid_t fibers, size_t k, const fib_fiber_result
     H5Dclose(d);
     d = -1;
   }
-  if (attr_f64(g, "dz_per_tau", r->dz_per_tau) < 0 ||
-      attr_f64(g, "migration_rate", r->migration_rate) < 0 ||
-      attr_f64(g, "lag_rate", r->lag_rate) < 0) {
+  if (fib_h5_attr_f64(g, "dz_per_tau", r->dz_per_tau) < 0 ||
+      fib_h5_attr_f64(g, "migration_rate", r->migration_rate) < 0 ||
+      fib_h5_attr_f64(g, "lag_rate", r->lag_rate) < 0) {
     h5_fail(w, "write fibflow/fibers/%s attributes", name);
     goto out;
   }
@@ -820,11 +822,11 @@ int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len) 
   }
   /* Replace the provisional status "running" written at creation. */
   if (H5Adelete(g, "status") < 0 || attr_str(g, "status", fib_end_word(sum->end)) < 0 ||
-      attr_str_cs(g, "status_detail", detail, 1) < 0 || attr_f64(g, "t_final", sum->t_final) < 0 ||
-      attr_i64(g, "n_steps", (long long)sum->n_steps) < 0 ||
-      attr_i64(g, "n_rhs", (long long)sum->n_rhs) < 0 ||
-      attr_i64(g, "n_jac", (long long)sum->n_jac) < 0 || attr_f64(g, "cpu_s", sum->cpu_s) < 0 ||
-      attr_f64(g, "wall_s", sum->wall_s) < 0) {
+      fib_h5_attr_str(g, "status_detail", detail, 1) < 0 || fib_h5_attr_f64(g, "t_final", sum->t_final) < 0 ||
+      fib_h5_attr_i64(g, "n_steps", (long long)sum->n_steps) < 0 ||
+      fib_h5_attr_i64(g, "n_rhs", (long long)sum->n_rhs) < 0 ||
+      fib_h5_attr_i64(g, "n_jac", (long long)sum->n_jac) < 0 || fib_h5_attr_f64(g, "cpu_s", sum->cpu_s) < 0 ||
+      fib_h5_attr_f64(g, "wall_s", sum->wall_s) < 0) {
     h5_fail(w, "write fibflow attributes");
     goto out;
   }
