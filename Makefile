@@ -60,6 +60,17 @@ DRV_COMMON := driver/scene_ini.c
 TEST_SRC := $(sort $(wildcard tests/check_*.c))
 LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/%.o)
 PIC_OBJ  := $(LIB_SRC:%.c=$(BUILD)/pic/%.o)
+# The fused pair passes, compiled once more per vector instruction set
+# (lib/pair_kernels.c; lib/isa.c picks one at run time).  The plain object is
+# the scalar reference: generic x86-64, no FMA contraction (-std=c99).
+ISA_VARIANTS := avx2 avx512
+ISA_FLAGS_avx2   := -mavx2 -mfma -ffp-contract=fast -DFIB_ISA_AVX2
+ISA_FLAGS_avx512 := -mavx512f -mavx512dq -mavx512vl -mfma -mprefer-vector-width=512 \
+  -ffp-contract=fast -DFIB_ISA_AVX512
+LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/isa-%/pair_kernels.o)
+PIC_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/pic/lib/isa-%/pair_kernels.o)
+# Vectorised loops: `omp simd` pragmas, sqrt without errno.
+KERNEL_FLAGS := -fopenmp-simd -fno-math-errno
 DRV_OBJ  := $(DRV_COMMON:%.c=$(BUILD)/%.o)
 TESTS    := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 # Test helper programs (not suites; run by the script tests, e.g. tests/test_lub_numpy.py).
@@ -94,6 +105,16 @@ $(BUILD)/%.o: %.c $(BUILD)/flags
 $(BUILD)/pic/%.o: %.c $(BUILD)/flags
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -fPIC -MMD -MP -c $< -o $@
+
+$(BUILD)/lib/pair_kernels.o $(BUILD)/pic/lib/pair_kernels.o: ALL_CFLAGS += $(KERNEL_FLAGS)
+
+$(BUILD)/lib/isa-%/pair_kernels.o: lib/pair_kernels.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -MMD -MP -c $< -o $@
+
+$(BUILD)/pic/lib/isa-%/pair_kernels.o: lib/pair_kernels.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -fPIC -MMD -MP -c $< -o $@
 
 $(STATIC): $(LIB_OBJ)
 	$(AR) rcs $@ $^

@@ -388,6 +388,8 @@ int main(int argc, char **argv) {
   /* GSL's default handler aborts (ecosystem.md 1.6): every status is checked. */
   gsl_set_error_handler_off();
   if (!getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(1);
+  char isa_msg[256];
+  if (fib_isa_from_env(isa_msg, sizeof isa_msg)) return driver_say(EXIT_BAD_INPUT, "fibflow: %s", isa_msg);
   options o;
   memset(&o, 0, sizeof o);
   o.sets = malloc((size_t)(argc > 0 ? argc : 1) * sizeof *o.sets);

@@ -115,6 +115,11 @@ int main(int argc, char **argv) {
   int loud = env_rank() == 0;
   int code = fs_parse_args(argc, argv, &opt, loud);
   if (code) return code;
+  char isa_msg[256];
+  if (fib_isa_from_env(isa_msg, sizeof isa_msg)) {
+    if (loud) fprintf(stderr, PROG ": %s\n", isa_msg);
+    return EXIT_BAD_INPUT;
+  }
   if (opt.help || opt.version) {
     if (loud) {
       if (opt.help) fs_print_help();

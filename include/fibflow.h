@@ -9,6 +9,7 @@
 #include "fib_flow.h"
 #include "fib_scene.h"
 #include "fib_mobility.h"
+#include "fib_isa.h"
 #include "fib_ode.h"
 #include "fib_diag.h"
 #include "fib_run.h"

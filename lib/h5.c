@@ -54,6 +54,7 @@
 
 #include "fib_diag.h"
 #include "fib_h5.h"
+#include "fib_isa.h"
 #include "fib_output.h"
 #include "fib_status.h"
 #include "fib_version.h"
@@ -807,6 +808,7 @@ static int write_provenance(fib_h5 *w, hid_t par, const fib_provenance *p) {
       attr_str(g, "compiler", FIB_COMPILER_) < 0 || attr_str(g, "gsl_version", gsl_version) < 0 ||
       attr_str(g, "hdf5_version", hdf5) < 0 ||
       attr_str(g, "blas_version", blas ? blas : "unknown") < 0 ||
+      attr_str(g, "pair_kernels_isa", fib_isa_name()) < 0 ||
       put_text(g, "command_line", p ? p->command_line : NULL) < 0 ||
       attr_str(g, "host", host) < 0 || attr_str(g, "date_utc", date) < 0) {
     h5_fail(w, "write parameters/provenance attributes");

@@ -117,3 +117,8 @@ void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U) {
     for (int p = 0; p < 3; p++) U[3 * i + p] = v[p] + c * lap[p];
   }
 }
+
+int fib_strain_is_xz(const double E[9]) {
+  return E[0] == 0.0 && E[1] == 0.0 && E[3] == 0.0 && E[4] == 0.0 && E[5] == 0.0 && E[7] == 0.0 &&
+         E[8] == 0.0 && E[2] == E[6];
+}

@@ -8,10 +8,13 @@
  * by Faxen's first law (Faxen 1922; hydro-reference.md section 6), overwritten. */
 void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U);
 
+/* 1 when the strain E[9] has the form Exz (x^z^ + z^x^) (every unidirectional
+ * flow v0_x(z)): the fused stresslet pass of lib/pair_kernels.h handles it. */
+int fib_strain_is_xz(const double E[9]);
+
 /* The unbounded RPY rung's parts, reused by the rungs built on it
- * (lib/mobility_rpy.c): U = M^RPY F (overwritten); the dense M^RPY
- * (overwritten); U += the bead-stresslet pair terms for the strains E[9n]. */
-int fib_rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U);
+ * (lib/mobility_rpy.c): the dense M^RPY (overwritten); U += the bead-stresslet
+ * pair terms for general strains E[9n] (the fused pass covers Exz strains). */
 int fib_rpy_assemble(const fib_mobility *m, const double *r, double *M);
 void fib_rpy_stresslet_pairs(const fib_mobility *m, const double *r, const double *E, double *U);
 

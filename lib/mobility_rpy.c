@@ -13,6 +13,7 @@
 #include "fib_mobility.h"
 #include "fib_status.h"
 #include "mobility_internal.h"
+#include "pair_dispatch.h"
 #include "rpy_kernels.h"
 
 static double mu0(const fib_mobility *m) { return 1.0 / (6.0 * m->a); }
@@ -27,39 +28,64 @@ static double pair_geometry(const double *ri, const double *rj, double n[3]) {
   return r;
 }
 
-int fib_rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
-  double mu = mu0(m), a = m->a;
+/* U = M^RPY F through the fused pass (lib/pair_kernels.h) on the workspace's
+ * structure-of-arrays copy. */
+static int rpy_apply(const fib_mobility *m, const double *r, const double *F, double *U) {
   size_t n = m->n;
-  for (size_t i = 0; i < 3 * n; i++) U[i] = mu * F[i];
+  double mu = mu0(m);
+  fib_soa v = fib_soa_view((double *)m->work + 9 * n, n, NULL);
+  double *x = (double *)v.x, *y = (double *)v.y, *z = (double *)v.z;
+  double *fx = (double *)v.fx, *fy = (double *)v.fy, *fz = (double *)v.fz;
   for (size_t i = 0; i < n; i++) {
-    const double *Fi = F + 3 * i;
-    for (size_t j = i + 1; j < n; j++) {
-      const double *Fj = F + 3 * j;
-      double e[3], f, g;
-      double rij = pair_geometry(r + 3 * i, r + 3 * j, e);
-      fib_rpy_tt(rij, a, &f, &g);
-      f *= mu;
-      g *= mu;
-      double eFj = e[0] * Fj[0] + e[1] * Fj[1] + e[2] * Fj[2];
-      double eFi = e[0] * Fi[0] + e[1] * Fi[1] + e[2] * Fi[2];
-      for (int p = 0; p < 3; p++) {
-        U[3 * i + p] += f * Fj[p] + g * e[p] * eFj;
-        U[3 * j + p] += f * Fi[p] + g * e[p] * eFi;
-      }
-    }
+    x[i] = r[3 * i];
+    y[i] = r[3 * i + 1];
+    z[i] = r[3 * i + 2];
+    fx[i] = F[3 * i];
+    fy[i] = F[3 * i + 1];
+    fz[i] = F[3 * i + 2];
+  }
+  fib_pair_mf(m, &v, 0);
+  for (size_t i = 0; i < n; i++) {
+    U[3 * i] = mu * v.ux[i];
+    U[3 * i + 1] = mu * v.uy[i];
+    U[3 * i + 2] = mu * v.uz[i];
   }
   return FIB_SUCCESS;
 }
 
-/* Workspace: the ambient strain E0(r_j) of every bead, 9n doubles. */
-static size_t rpy_work_size(size_t n) { return 9 * n * sizeof(double); }
+/* Workspace: the ambient strain E0(r_j) of every bead (9n doubles), then the
+ * structure-of-arrays block of the fused passes. */
+static size_t rpy_work_size(size_t n) { return (9 * n + FIB_SOA_DOUBLES(n)) * sizeof(double); }
 
 static int rpy_ambient(const fib_mobility *m, const double *r, double *U) {
   double *E = m->work;
   fib_mobility_faxen(m, r, U);
   if (m->flow.type == &fib_flow_none) return FIB_SUCCESS; /* no strain anywhere */
-  for (size_t i = 0; i < m->n; i++) fib_flow_strain(&m->flow, r + 3 * i, E + 9 * i);
-  fib_rpy_stresslet_pairs(m, r, E, U);
+  size_t n = m->n;
+  int xz_only = 1; /* the strain of every unidirectional flow v0_x(z) */
+  for (size_t i = 0; i < n; i++) {
+    fib_flow_strain(&m->flow, r + 3 * i, E + 9 * i);
+    xz_only &= fib_strain_is_xz(E + 9 * i);
+  }
+  if (!xz_only) {
+    fib_rpy_stresslet_pairs(m, r, E, U);
+    return FIB_SUCCESS;
+  }
+  double *exz;
+  fib_soa v = fib_soa_view(E + 9 * n, n, &exz);
+  double *x = (double *)v.x, *y = (double *)v.y, *z = (double *)v.z;
+  for (size_t i = 0; i < n; i++) {
+    x[i] = r[3 * i];
+    y[i] = r[3 * i + 1];
+    z[i] = r[3 * i + 2];
+    exz[i] = E[9 * i + 2];
+  }
+  fib_pair_stresslet_xz(m, &v, exz, 0);
+  for (size_t i = 0; i < n; i++) {
+    U[3 * i] += v.ux[i];
+    U[3 * i + 1] += v.uy[i];
+    U[3 * i + 2] += v.uz[i];
+  }
   return FIB_SUCCESS;
 }
 
@@ -112,7 +138,7 @@ const fib_mobility_type fib_mobility_rpy = {
     .caps = FIB_MOB_PAIR | FIB_MOB_STRESSLET | FIB_MOB_DENSE,
     .work_size = rpy_work_size,
     .accepts = NULL,
-    .apply = fib_rpy_apply,
+    .apply = rpy_apply,
     .ambient = rpy_ambient,
     .assemble = fib_rpy_assemble,
 };

@@ -20,18 +20,34 @@
 #include "fib_mobility.h"
 #include "fib_status.h"
 #include "mobility_internal.h"
+#include "pair_dispatch.h"
 #include "wall_kernels.h"
 
-/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n] Ep[9n]. */
-size_t fib_wall_work_size(size_t n) { return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n + 9 * n) * sizeof(double); }
+/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n] Ep[9n],
+ * then the structure-of-arrays block of the fused passes (pair_dispatch.h). */
+size_t fib_wall_work_size(size_t n) {
+  return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n + 9 * n + FIB_SOA_DOUBLES(n)) * sizeof(double);
+}
 
-typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E, *Ep; } wall_view;
+typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E, *Ep, *exz; fib_soa s; } wall_view;
 
 static wall_view view(const fib_mobility *m) {
   double *w = m->work;
   size_t n = m->n;
-  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n, w + 22 * n};
+  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n, w + 22 * n, NULL, {0}};
+  v.s = fib_soa_view(w + 31 * n, n, &v.exz);
   return v;
+}
+
+/* The clamped (and mirrored) centres into the structure-of-arrays block. */
+static void soa_positions(const fib_mobility *m, int top, wall_view *v) {
+  double *x = (double *)v->s.x, *y = (double *)v->s.y, *z = (double *)v->s.z, *zm = (double *)v->s.zm;
+  for (size_t i = 0; i < m->n; i++) {
+    x[i] = v->xt[3 * i];
+    y[i] = v->xt[3 * i + 1];
+    z[i] = v->xt[3 * i + 2];
+    zm[i] = top ? v->xm[3 * i + 2] : 0.0;
+  }
 }
 
 /* Clamped and mirrored centres and the damping factors; returns 1 if some
@@ -75,27 +91,20 @@ int fib_wall_apply(const fib_mobility *m, int top, const double *r, const double
   size_t n = m->n;
   double mu = 1.0 / (6.0 * m->a);
   prepare(m, top, r, &v);
-  for (size_t i = 0; i < n; i++)
-    for (int p = 0; p < 3; p++) v.Ft[3 * i + p] = v.b[i] * F[3 * i + p];
-  int st = fib_rpy_apply(m, v.xt, v.Ft, v.Ut);
-  if (st) return st;
+  soa_positions(m, top, &v);
+  double *fx = (double *)v.s.fx, *fy = (double *)v.s.fy, *fz = (double *)v.s.fz;
   for (size_t i = 0; i < n; i++) {
-    double M[9];
-    const double *Fi = v.Ft + 3 * i;
-    wall_block(&v, top, m->a, i, i, M);
-    for (int p = 0; p < 3; p++) v.Ut[3 * i + p] += mu * (M[3 * p] * Fi[0] + M[3 * p + 1] * Fi[1] + M[3 * p + 2] * Fi[2]);
-    /* Pair relation dM_ji = dM_ij^T: one kernel call per unordered pair. */
-    for (size_t j = i + 1; j < n; j++) {
-      const double *Fj = v.Ft + 3 * j;
-      wall_block(&v, top, m->a, i, j, M);
-      for (int p = 0; p < 3; p++) {
-        v.Ut[3 * i + p] += mu * (M[3 * p] * Fj[0] + M[3 * p + 1] * Fj[1] + M[3 * p + 2] * Fj[2]);
-        v.Ut[3 * j + p] += mu * (M[p] * Fi[0] + M[3 + p] * Fi[1] + M[6 + p] * Fi[2]);
-      }
-    }
+    fx[i] = v.b[i] * F[3 * i];
+    fy[i] = v.b[i] * F[3 * i + 1];
+    fz[i] = v.b[i] * F[3 * i + 2];
   }
-  for (size_t i = 0; i < n; i++)
-    for (int p = 0; p < 3; p++) U[3 * i + p] = v.b[i] * v.Ut[3 * i + p];
+  fib_pair_mf(m, &v.s, top ? 2 : 1);
+  for (size_t i = 0; i < n; i++) {
+    double c = mu * v.b[i];
+    U[3 * i] = c * v.s.ux[i];
+    U[3 * i + 1] = c * v.s.uy[i];
+    U[3 * i + 2] = c * v.s.uz[i];
+  }
   return FIB_SUCCESS;
 }
 
@@ -129,10 +138,21 @@ int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U)
   prepare(m, top, r, &v);
   int xz_only = 1; /* every strain of the form Exz (x^z^ + z^x^): the unidirectional flows */
   for (size_t i = 0; i < n; i++) {
-    const double *E = v.E + 9 * i;
     fib_flow_strain(&m->flow, r + 3 * i, v.E + 9 * i);
-    xz_only &= E[0] == 0.0 && E[1] == 0.0 && E[3] == 0.0 && E[4] == 0.0 && E[5] == 0.0 &&
-               E[7] == 0.0 && E[8] == 0.0 && E[2] == E[6];
+    xz_only &= fib_strain_is_xz(v.E + 9 * i);
+  }
+  if (xz_only) {
+    /* the fused pass: free pairs and images in one loop, the source's damping in
+     * exz, the target's applied to the sum */
+    soa_positions(m, top, &v);
+    for (size_t j = 0; j < n; j++) v.exz[j] = v.b[j] * v.E[9 * j + 2];
+    fib_pair_stresslet_xz(m, &v.s, v.exz, top ? 2 : 1);
+    for (size_t i = 0; i < n; i++) {
+      U[3 * i] += v.b[i] * v.s.ux[i];
+      U[3 * i + 1] += v.b[i] * v.s.uy[i];
+      U[3 * i + 2] += v.b[i] * v.s.uz[i];
+    }
+    return FIB_SUCCESS;
   }
   /* The free-space stresslet pairs get the same clamping and damping as the
    * wall terms: sum_j b_i b_j K(x~_i - x~_j) E_j, with b_j folded into E_j and
@@ -152,13 +172,11 @@ int fib_wall_ambient(const fib_mobility *m, int top, const double *r, double *U)
     for (size_t i = 0; i < n; i++) {
       double bb = v.b[i] * v.b[j], dU[3];
       if (bb == 0.0) continue;
-      if (xz_only) fib_wall_stresslet_xz(v.xt + 3 * i, v.xt + 3 * j, Ej[2], m->a, dU);
-      else fib_wall_stresslet(v.xt + 3 * i, v.xt + 3 * j, Ej, m->a, dU);
+      fib_wall_stresslet(v.xt + 3 * i, v.xt + 3 * j, Ej, m->a, dU);
       for (int p = 0; p < 3; p++) U[3 * i + p] += bb * dU[p];
       if (top) {
         /* top wall: the bottom kernel in mirrored coordinates with P E P */
-        if (xz_only) fib_wall_stresslet_xz(v.xm + 3 * i, v.xm + 3 * j, -Ej[2], m->a, dU);
-        else fib_wall_stresslet(v.xm + 3 * i, v.xm + 3 * j, PEP, m->a, dU);
+        fib_wall_stresslet(v.xm + 3 * i, v.xm + 3 * j, PEP, m->a, dU);
         U[3 * i] += bb * dU[0];
         U[3 * i + 1] += bb * dU[1];
         U[3 * i + 2] -= bb * dU[2];

@@ -20,6 +20,7 @@
 
 #include "fib_diag.h"
 #include "fib_h5.h"
+#include "fib_isa.h"
 #include "fib_status.h"
 #include "fib_version.h"
 #include "fibtest.h"
@@ -587,8 +588,9 @@ static void ck_run_tree(hid_t f, const char *prefix, const fib_scene *s, size_t 
   }
   P(p, sizeof p, prefix, "parameters/provenance");
   ck_links(f, p, 0);
-  ck_attr_count(f, p, 9);
+  ck_attr_count(f, p, 10);
   ck_attr_str(f, p, "version", fib_version());
+  ck_attr_str(f, p, "pair_kernels_isa", fib_isa_name());
   ck_attr_str(f, p, "git_revision", fib_git_revision());
   ck_attr_str(f, p, "command_line", prov.command_line);
   {

@@ -124,6 +124,13 @@ bad empty-o '' '-o |must not be empty' -o ''
 bad mobility-bad-scene '[fiber]\nN = 1\n' 'scene.ini:2:|fiber.N = 1' mobility scene.ini
 bad mobility-with-o '' 'not an option here' mobility -o x.h5
 
+# ---- the environment ----------------------------------------------------------
+# FIBFLOW_ISA forces a pair-kernel variant (include/fib_isa.h); a bad value is an
+# input error, not a silent fallback.
+export FIBFLOW_ISA=sse9
+bad isa-unknown '' 'FIBFLOW_ISA|"sse9"|scalar, avx2, avx512'
+unset FIBFLOW_ISA
+
 # ---- what must work ------------------------------------------------------------
 why=""
 "$FIBFLOW" --help >"$tmp/out" 2>"$tmp/err" || why=" --help failed;"

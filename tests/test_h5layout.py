@@ -27,7 +27,7 @@ STATUS_WORDS = ("t-end", "max-flips", "wall-contact", "bead-overlap", "step-unde
                 "max-steps", "wall-clock", "non-finite", "solver-failure", "interrupted")
 RUNGS = ("free", "rpy", "rpy-wall1", "rpy-wall2", "lub", "multipole")
 PROVENANCE = ("version", "git_revision", "compiler", "gsl_version", "hdf5_version",
-              "blas_version", "command_line", "host", "date_utc")
+              "blas_version", "pair_kernels_isa", "command_line", "host", "date_utc")
 SUMMARY_F64 = ("t_final", "cpu_s", "wall_s")
 SUMMARY_I64 = ("n_steps", "n_rhs", "n_jac")
 

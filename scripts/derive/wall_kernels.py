@@ -507,15 +507,21 @@ HEADER = """\
  */
 #include "wall_kernels.h"
 
+/* FIB_WK_API is empty here; lib/pair_kernels.c includes this file with it set to
+ * static inline, so that its vectorised pair loops inline the kernels. */
+#ifndef FIB_WK_API
+#define FIB_WK_API
+#endif
+
 /* dM^UF_ij / mu0, row-major M[3*row + col], U_i = mu0 M F_j. */
-void fib_wall_uf_raw(double ex, double ey, double ez, double q, double s, double M[9]) {{
+FIB_WK_API void fib_wall_uf_raw(double ex, double ey, double ez, double q, double s, double M[9]) {{
 {uf}
 }}
 
 /* dU_i / a (strain-rate units) from the image of bead j's stresslet in the strain
  * E = [[Exx, Exy, Exz], [Exy, Eyy, Eyz], [Exz, Eyz, -Exx - Eyy]],
  * E5 = {{Exx, Eyy, Exy, Exz, Eyz}}. */
-void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
+FIB_WK_API void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
                             const double E5[5], double dU[3]) {{
   const double Exx = E5[0], Eyy = E5[1], Exy = E5[2], Exz = E5[3], Eyz = E5[4];
 {st}
@@ -524,21 +530,21 @@ void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
 /* The same for the unit strain Exz = Ezx = 1 (every other component 0): the only
  * strain of the unidirectional flows v0_x(z), a fifth of the general kernel's
  * work.  dU[3] = dU_i / (a Exz). */
-void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]) {{
+FIB_WK_API void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]) {{
 {stxz}
 }}
 
 /* dO[3] = rotation rate of free bead i (strain-rate units) from the image of bead
  * j's stresslet in the strain E5 (layout above):
  *   dOmega = (1/2) curl_x (1 + a^2/10 lap_y) [-(5/6) a^3 E_bc d/dy_c Gw_ab]. */
-void fib_wall_stresslet_rot_raw(double ex, double ey, double ez, double q, double s,
+FIB_WK_API void fib_wall_stresslet_rot_raw(double ex, double ey, double ez, double q, double s,
                                 const double E5[5], double dO[3]) {{
   const double Exx = E5[0], Eyy = E5[1], Exy = E5[2], Exz = E5[3], Eyz = E5[4];
 {rot}
 }}
 
 /* The same for the unit strain Exz = Ezx = 1: dO[3] = dOmega_i / Exz. */
-void fib_wall_stresslet_rot_xz_raw(double ex, double ey, double ez, double q, double s, double dO[3]) {{
+FIB_WK_API void fib_wall_stresslet_rot_xz_raw(double ex, double ey, double ez, double q, double s, double dO[3]) {{
 {rotxz}
 }}
 """

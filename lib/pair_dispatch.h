@@ -1,0 +1,24 @@
+/* pair_dispatch.h -- internal: how the rungs call the fused pair passes of
+ * pair_kernels.h (the variant chosen in lib/isa.c).  Not installed, not API. */
+#ifndef FIB_PAIR_DISPATCH_H
+#define FIB_PAIR_DISPATCH_H
+#include "fib_mobility.h"
+#include "pair_kernels.h"
+
+/* The variant in use (never NULL). */
+const fib_pair_kernels *fib_pair_kernels_current(void);
+
+/* Doubles of structure-of-arrays workspace for n beads: x y z zm fx fy fz ux uy
+ * uz exz, n each. */
+#define FIB_SOA_DOUBLES(n) (11 * (n))
+
+/* The view of that workspace w (FIB_SOA_DOUBLES(n) doubles); *exz its last n. */
+fib_soa fib_soa_view(double *w, size_t n, double **exz);
+
+/* v->ux..uz = the mobility pass over all pairs (overwritten; units of mu0). */
+void fib_pair_mf(const fib_mobility *m, const fib_soa *v, int walls);
+
+/* v->ux..uz = the stresslet pass for per-bead exz[n] (overwritten). */
+void fib_pair_stresslet_xz(const fib_mobility *m, const fib_soa *v, const double *exz, int walls);
+
+#endif
