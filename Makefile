@@ -51,9 +51,10 @@ PKG_LIBS    = $(shell pkg-config --libs $(PKGS))
 PKG_LIBS_DRV  = $(shell pkg-config --libs $(PKGS_DRV))
 PKG_LIBS_TEST = $(shell pkg-config --libs $(PKGS_TEST))
 
-ALL_CFLAGS   = -std=c99 $(OPTFLAGS) $(WARN) $(CFLAGS)
+# OpenMP: the pair passes' threads (fib_mobility_set_threads, run.threads).
+ALL_CFLAGS   = -std=c99 -fopenmp $(OPTFLAGS) $(WARN) $(CFLAGS)
 ALL_CPPFLAGS = -Iinclude -Ilib -I$(BUILD) -D_POSIX_C_SOURCE=200809L $(PKG_CFLAGS) $(CPPFLAGS)
-ALL_LDFLAGS  = $(SANLDFLAGS) $(LDFLAGS)
+ALL_LDFLAGS  = -fopenmp $(SANLDFLAGS) $(LDFLAGS)
 
 LIB_SRC  := $(sort $(wildcard lib/*.c))
 DRV_COMMON := driver/scene_ini.c
@@ -211,7 +212,7 @@ $(BUILD)/fibflow.pc: Makefile
 	printf '%s\n' 'prefix=$(prefix)' 'libdir=$(LIBDIR)' 'includedir=$(INCDIR)' '' \
 	  'Name: fibflow' 'Description: Flexible fibers in Stokes flow between walls' \
 	  'Version: $(VERSION)' 'Requires: gsl hdf5-openmpi' 'Requires.private: lapacke openblas' \
-	  'Libs: -L$${libdir} -lfibflow' 'Libs.private: -lm' 'Cflags: -I$${includedir}' > $@
+	  'Libs: -L$${libdir} -lfibflow' 'Libs.private: -lgomp -lm' 'Cflags: -I$${includedir}' > $@
 
 # The .pc is generated at install time so it records the install PREFIX.
 install: all

@@ -274,7 +274,9 @@ char *sweep_resolved_text(const fib_scene *s) {
   t[0] = '\0';
   for (size_t i = 0; i < n; i++) {
     fib_scene_value v;
-    if (fib_scene_value_at(s, i, &v) != FIB_SUCCESS || strcmp(v.key, "output.file") == 0)
+    /* where the output goes and how many threads compute it are not the run */
+    if (fib_scene_value_at(s, i, &v) != FIB_SUCCESS || strcmp(v.key, "output.file") == 0 ||
+        strcmp(v.key, "run.threads") == 0)
       continue;
     char val[FIB_PATH_MAX + 32];
     if (v.kind == FIB_VALUE_INT) snprintf(val, sizeof val, "%ld", v.i);
@@ -496,7 +498,9 @@ int sweep_build(sweep *sw, const scene_ini *ini, const char *file, size_t r, fib
     /* output.file names the run's place in the sweep file (not part of the id). */
     char where[SWEEP_ID_LEN + 8];
     snprintf(where, sizeof where, "/runs/%s", id);
+    /* run.threads = 0 (automatic) is one thread per rank: the ranks fill the cores. */
     if ((st = fib_scene_set(s, "output.file", where, why, sizeof why)) != FIB_SUCCESS ||
+        (s->threads == 0 && (st = fib_scene_set(s, "run.threads", "1", why, sizeof why)) != FIB_SUCCESS) ||
         (st = fib_scene_validate(s, NULL, 0, why, sizeof why)) != FIB_SUCCESS)
       st = fib_error_raise(st, msg, len, "%s: run %zu: %s", file, r + 1, why);
   }

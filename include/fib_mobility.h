@@ -64,6 +64,13 @@ typedef struct fib_mobility_type {
   int (*configure)(fib_mobility *m, const fib_scene *s, char *msg, size_t len);
 } fib_mobility_type;
 
+/* Most threads an instance splits its pair passes over. */
+#define FIB_THREADS_MAX 64
+/* Below this many beads the automatic thread count (0) is 1: a pair pass is
+ * then too short for the fork and the reduction to pay (measured with
+ * `make bench`, README "Threads"). */
+#define FIB_THREADS_AUTO_MIN_BEADS 300
+
 /* A rung instance: plain data, readable by rung implementations. */
 struct fib_mobility {
   const fib_mobility_type *type;
@@ -74,6 +81,9 @@ struct fib_mobility {
   fib_flow flow;  /* ambient flow (copied) */
   void *work;     /* type->work_size(n) bytes, owned */
   double *scratch; /* 6n doubles for the generic assembly, owned */
+  int threads;    /* threads of the pair passes (fib_mobility_set_threads; 1 at alloc) */
+  size_t split[FIB_THREADS_MAX + 1]; /* thread t takes rows [split[t], split[t+1]) */
+  double *tbuf;   /* (threads - 1) x 3n doubles: the other threads' partial sums, owned */
 };
 
 /* NULL-terminated registry of every rung, cheapest first. */
@@ -101,6 +111,21 @@ void fib_mobility_free(fib_mobility *m);
  * else the rung's status with a one-line msg naming key and value.  Does not
  * allocate. */
 int fib_mobility_configure(fib_mobility *m, const fib_scene *s, char *msg, size_t len);
+
+/* Split the pair passes of m (rpy, rpy-wall1, rpy-wall2 and their ambient
+ * terms) over `threads` OpenMP threads; 0 = automatic: 1 below
+ * FIB_THREADS_AUTO_MIN_BEADS beads, else omp_get_max_threads() (OMP_NUM_THREADS
+ * or the cores), at most FIB_THREADS_MAX.  Rows are split into chunks of equal
+ * pair counts, each thread sums into its own buffer (allocated here, never in
+ * the passes), and the buffers are added in thread order: results depend on the
+ * thread count only through that summation order (1e-13 relative, tested) and
+ * are deterministic for a given count.  Other rungs ignore the setting.
+ * FIB_SUCCESS, FIB_EINVAL (m NULL), FIB_ERANGE (threads < 0), FIB_ENOMEM (the
+ * instance keeps its previous setting). */
+int fib_mobility_set_threads(fib_mobility *m, int threads);
+
+/* The resolved thread count of m (>= 1). */
+int fib_mobility_threads(const fib_mobility *m);
 
 /* U = M F, U = U_amb, U = M F + U_amb: U[3n] overwritten; r, F borrowed. */
 int fib_mobility_apply(const fib_mobility *m, const double *r, const double *F, double *U);

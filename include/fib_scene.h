@@ -61,6 +61,7 @@ typedef struct fib_scene {
   double rtol, atol;              /* run.rtol, run.atol */
   long max_flips, max_steps;      /* run.max_flips, run.max_steps (0: none) */
   double max_wall_s;              /* run.max_wall_s, s (0: none) */
+  long threads;                   /* run.threads: pair-pass threads (0: automatic) */
   double min_center_distance;     /* run.min_center_distance, d */
   char output_file[FIB_PATH_MAX]; /* output.file */
 } fib_scene;

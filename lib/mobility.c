@@ -1,4 +1,5 @@
 /* mobility.c -- the rung registry and the generic parts of fib_mobility.h. */
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fib_mobility.h"
@@ -43,6 +44,9 @@ fib_mobility *fib_mobility_alloc(const fib_mobility_type *T, size_t n, long wall
   m->walls = walls;
   m->h = h;
   m->a = FIB_BEAD_RADIUS;
+  m->threads = 1;
+  m->split[0] = 0;
+  m->split[1] = n;
   if (flow) m->flow = *flow;
   else m->flow.type = &fib_flow_none;
   size_t ws = T->work_size ? T->work_size(n) : 0;
@@ -59,8 +63,44 @@ void fib_mobility_free(fib_mobility *m) {
   if (!m) return;
   free(m->work);
   free(m->scratch);
+  free(m->tbuf);
   free(m);
 }
+
+int fib_mobility_set_threads(fib_mobility *m, int threads) {
+  if (!m) return FIB_EINVAL;
+  if (threads < 0) return FIB_ERANGE;
+  int nt = threads;
+  if (nt == 0) nt = m->n >= FIB_THREADS_AUTO_MIN_BEADS ? omp_get_max_threads() : 1;
+  if (nt > FIB_THREADS_MAX) nt = FIB_THREADS_MAX;
+  if ((size_t)nt > m->n) nt = (int)m->n;
+  if (nt < 1) nt = 1;
+  double *buf = NULL;
+  if (nt > 1 && !(buf = malloc((size_t)(nt - 1) * 3 * m->n * sizeof *buf))) return FIB_ENOMEM;
+  free(m->tbuf);
+  m->tbuf = buf;
+  m->threads = nt;
+  /* Row i of the triangular pass has n - 1 - i pairs: cut where the running
+   * count reaches t / nt of the total. */
+  size_t n = m->n, total = n * (n - 1) / 2, acc = 0, i = 0;
+  m->split[0] = 0;
+  for (int t = 1; t < nt; t++) {
+    size_t want = (size_t)((double)total * (double)t / (double)nt);
+    while (i < n && acc < want) acc += n - 1 - i++;
+    m->split[t] = i;
+  }
+  m->split[nt] = n;
+  /* Start the thread pool now, not inside the first right-hand side. */
+  if (nt > 1) {
+#pragma omp parallel num_threads(nt)
+    {
+      (void)0;
+    }
+  }
+  return FIB_SUCCESS;
+}
+
+int fib_mobility_threads(const fib_mobility *m) { return m ? m->threads : 1; }
 
 int fib_mobility_configure(fib_mobility *m, const fib_scene *s, char *msg, size_t len) {
   if (!m || !s) return fib_error_raise(FIB_EINVAL, msg, len, "no rung instance or scene");

@@ -1,4 +1,5 @@
 /* pair_dispatch.c -- the rungs' entry to the fused pair passes (pair_dispatch.h). */
+#include <omp.h>
 #include <string.h>
 #include "pair_dispatch.h"
 
@@ -25,12 +26,60 @@ static void zero_out(const fib_soa *v) {
   memset(v->uz, 0, v->n * sizeof *v->uz);
 }
 
+/* Thread t's view: its own output buffer (t > 0), zeroed. */
+static fib_soa thread_view(const fib_mobility *m, const fib_soa *v, int t) {
+  fib_soa vt = *v;
+  if (t > 0) {
+    double *b = m->tbuf + (size_t)(t - 1) * 3 * v->n;
+    vt.ux = b;
+    vt.uy = b + v->n;
+    vt.uz = b + 2 * v->n;
+    zero_out(&vt);
+  }
+  return vt;
+}
+
+/* The other threads' sums into v, in thread order (deterministic). */
+static void reduce(const fib_mobility *m, const fib_soa *v) {
+  size_t n = v->n;
+  for (int t = 1; t < m->threads; t++) {
+    const double *b = m->tbuf + (size_t)(t - 1) * 3 * n;
+    for (size_t i = 0; i < n; i++) {
+      v->ux[i] += b[i];
+      v->uy[i] += b[n + i];
+      v->uz[i] += b[2 * n + i];
+    }
+  }
+}
+
 void fib_pair_mf(const fib_mobility *m, const fib_soa *v, int walls) {
+  const fib_pair_kernels *k = fib_pair_kernels_current();
   zero_out(v);
-  fib_pair_kernels_current()->mf(v, m->a, m->h, walls, 0, v->n);
+  if (m->threads <= 1) {
+    k->mf(v, m->a, m->h, walls, 0, v->n);
+    return;
+  }
+#pragma omp parallel num_threads(m->threads)
+  {
+    int t = omp_get_thread_num();
+    fib_soa vt = thread_view(m, v, t);
+    k->mf(&vt, m->a, m->h, walls, m->split[t], m->split[t + 1]);
+  }
+  reduce(m, v);
 }
 
 void fib_pair_stresslet_xz(const fib_mobility *m, const fib_soa *v, const double *exz, int walls) {
+  const fib_pair_kernels *k = fib_pair_kernels_current();
   zero_out(v);
-  fib_pair_kernels_current()->stresslet_xz(v, exz, m->a, m->h, walls, 0, v->n);
+  if (m->threads <= 1) {
+    k->stresslet_xz(v, exz, m->a, m->h, walls, 0, v->n);
+    return;
+  }
+#pragma omp parallel num_threads(m->threads)
+  {
+    int t = omp_get_thread_num();
+    fib_soa vt = thread_view(m, v, t);
+    k->stresslet_xz(&vt, exz, m->a, m->h, walls, m->split[t], m->split[t + 1]);
+  }
+  reduce(m, v);
 }

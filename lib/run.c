@@ -4,6 +4,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+
+/* OpenBLAS's thread control (its cblas.h clashes with GSL's declarations). */
+extern void openblas_set_num_threads(int n);
 #include <string.h>
 #include <unistd.h> /* sysconf */
 #include <lapacke.h>
@@ -169,6 +172,13 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
   /* The rung reads its own scene keys (e.g. lub's cutoffs). */
   if (run->mob && (st = fib_mobility_configure(run->mob, s, msg, len))) goto fail_quiet;
+  if (run->mob && (st = fib_mobility_set_threads(run->mob, (int)s->threads))) {
+    fib_error_raise(st, msg, len, "run.threads = %ld: cannot set up the threads", s->threads);
+    goto fail_quiet;
+  }
+  /* One thread policy: OpenBLAS (the implicit steppers' dense algebra) gets the
+   * pair passes' count unless the user set its own variable. */
+  if (run->mob && !getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(fib_mobility_threads(run->mob));
   run->jac_frozen = fib_ode_stepper_implicit(s->stepper) && strcmp(s->jacobian, "frozen") == 0;
   if (run->jac_frozen) {
     size_t d3 = 3 * run->B;

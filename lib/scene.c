@@ -148,6 +148,8 @@ static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
     "1", "step budget (0: none)")                                                         \
   S("run", "max_wall_s", FIB_VALUE_REAL, max_wall_s, R_GE, 0, 0, NULL, "0", ">= 0", "s",  \
     "wall-clock budget (0: none)")                                                        \
+  S("run", "threads", FIB_VALUE_INT, threads, R_GE | R_LE, 0, FIB_THREADS_MAX, NULL, "0",     \
+    "0 to 64", "1", "threads of the pair passes (0: automatic; 1 in sweeps, see README)") \
   S("run", "min_center_distance", FIB_VALUE_REAL, min_center_distance, R_GE, 0, 0, NULL,  \
     "0.5", ">= 0", "d", "bead centres closer than this end the run (bead-overlap)")       \
   S("output", "file", FIB_VALUE_WORD, output_file, 0, 0, 0, PATH, "fibflow.h5",           \

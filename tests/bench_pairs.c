@@ -7,7 +7,8 @@
  * comparison), no two centres closer than 2a, drawn by rejection from a fixed
  * linear congruential sequence (the same cloud in every build); forces uniform
  * in [-1, 1].  rpy-wall2 gets h = 26.  Only API calls that every fibflow
- * version since 0.1.0 has, so that an older build can run this same file.
+ * version since 0.1.0 has, so that an older build can run this same file
+ * (builds with threads use BENCH_THREADS threads, default 1).
  *
  *   bench_pairs [SECONDS] [RUNG:N ...]   CSV rung,N,op,seconds_per_op,reps
  * default rungs rpy, rpy-wall1, rpy-wall2 at N = 20, 100, 400, 2000. */
@@ -58,6 +59,11 @@ static int one(const char *rung, size_t n, double min_s) {
   double *r = malloc(3 * n * sizeof *r), *F = malloc(3 * n * sizeof *F), *U = malloc(3 * n * sizeof *U);
   fib_mobility *m = fib_mobility_alloc(T, n, walls, 26.0, &flow);
   if (!r || !F || !U || !m) return 1;
+#ifdef FIB_THREADS_MAX
+  /* builds with threads: BENCH_THREADS (default 1) */
+  const char *nt = getenv("BENCH_THREADS");
+  if (fib_mobility_set_threads(m, nt ? atoi(nt) : 1)) return 1;
+#endif
   cloud(n, r, F);
   for (int op = 0; op < 2; op++) {
     unsigned long reps = 0;

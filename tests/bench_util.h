@@ -6,7 +6,7 @@
 #include "fibflow.h"
 
 /* Monotonic wall clock, s. */
-static double bench_now(void) {
+static inline double bench_now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
@@ -15,13 +15,13 @@ static double bench_now(void) {
 /* One velocity evaluation U[3n] = M(r) F + U_amb(r) at a new configuration:
  * bead 0's z moves by 1e-9 d back and forth with rep, so that no rung can
  * reuse work cached for the previous positions (r[3n] is modified). */
-static void bench_evaluate(fib_mobility *m, double *r, const double *F, double *U, unsigned long rep) {
+static inline void bench_evaluate(fib_mobility *m, double *r, const double *F, double *U, unsigned long rep) {
   r[2] += (rep % 2) ? -1e-9 : 1e-9;
   fib_mobility_velocity(m, r, F, U);
 }
 
 /* Seconds per bench_evaluate, repeated for at least min_s seconds. */
-static double bench_seconds_per_eval(fib_mobility *m, double *r, const double *F, double *U, double min_s) {
+static inline double bench_seconds_per_eval(fib_mobility *m, double *r, const double *F, double *U, double min_s) {
   unsigned long reps = 0;
   double t0 = bench_now(), t1;
   do {

@@ -9,6 +9,8 @@
  *     overlap damping of Balboa Usabiaga et al. 2017; and the ambient velocity
  *     rebuilt from Faxen's law, the free stresslet kernel and the general
  *     five-component image kernel (fib_wall_stresslet, not the unit-Exz one);
+ *   - the same products whatever the thread count (only the summation order
+ *     differs: 1e-13);
  *   - every vector variant the CPU supports against the scalar reference at
  *     1e-13 of the largest component (they differ only in summation order and
  *     FMA rounding); variants the CPU lacks are skipped with a message.
@@ -202,6 +204,38 @@ START_TEST(test_variants_equal_scalar) {
 }
 END_TEST
 
+/* Threads: the same products for 2, 3 and 7 threads as for one (1e-13: only
+ * the summation order differs), the automatic count, refused counts. */
+START_TEST(test_threads) {
+  size_t k = (size_t)_i, n = NMAX;
+  double r[3 * NMAX], F[3 * NMAX], S[3 * NMAX], Sa[3 * NMAX], V[3 * NMAX], Va[3 * NMAX];
+  fib_mobility *m = rung(k, n);
+  ck_assert_ptr_nonnull(m);
+  cloud(n, 7ULL, r, F);
+  ck_assert_int_eq(fib_mobility_threads(m), 1);
+  fib_mobility_apply(m, r, F, S);
+  fib_mobility_ambient(m, r, Sa);
+  static const int counts_t[] = {2, 3, 7};
+  for (size_t c = 0; c < 3; c++) {
+    ck_assert_int_eq(fib_mobility_set_threads(m, counts_t[c]), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_threads(m), counts_t[c]);
+    ck_assert_uint_eq(m->split[0], 0);
+    ck_assert_uint_eq(m->split[counts_t[c]], n);
+    for (int t = 0; t < counts_t[c]; t++) ck_assert_uint_le(m->split[t], m->split[t + 1]);
+    fib_mobility_apply(m, r, F, V);
+    fib_mobility_ambient(m, r, Va);
+    double e = rel_diff(3 * n, V, S), ea = rel_diff(3 * n, Va, Sa);
+    ck_assert_msg(e < 1e-13 && ea < 1e-13, "%s %d threads: M.F %.3g, U_amb %.3g", rungs[k], counts_t[c], e, ea);
+  }
+  ck_assert_int_eq(fib_mobility_set_threads(m, 0), FIB_SUCCESS);
+  ck_assert_int_eq(fib_mobility_threads(m), 1); /* NMAX < FIB_THREADS_AUTO_MIN_BEADS */
+  ck_assert_int_eq(fib_mobility_set_threads(m, -1), FIB_ERANGE);
+  ck_assert_int_eq(fib_mobility_threads(m), 1);
+  ck_assert_int_eq(fib_mobility_set_threads(NULL, 1), FIB_EINVAL);
+  fib_mobility_free(m);
+}
+END_TEST
+
 START_TEST(test_select) {
   char msg[256] = "";
   ck_assert_int_eq(fib_isa_select("sse9", msg, sizeof msg), FIB_EVALUE);
@@ -231,6 +265,7 @@ static Suite *pair_kernels_suite(void) {
   TCase *tc = tcase_create("core");
   tcase_add_loop_test(tc, test_fused_equals_second_formulation, 0, (int)(3 * NCOUNTS));
   tcase_add_loop_test(tc, test_variants_equal_scalar, 0, (int)(3 * NCOUNTS));
+  tcase_add_loop_test(tc, test_threads, 0, 3);
   tcase_add_test(tc, test_select);
   suite_add_tcase(s, tc);
   return s;

@@ -84,7 +84,7 @@ START_TEST(test_key_table) {
       "channel.repulsion_range", "flow.type", "flow.vm",
       "flow.shear_rate", "model.rung", "model.planar", "model.lub_cutoff", "model.lub_wall_cutoff", "run.t_end", "run.dt_out",
       "run.output_at", "run.stepper", "run.jacobian", "run.rtol", "run.atol", "run.max_flips", "run.max_steps",
-      "run.max_wall_s", "run.min_center_distance", "output.file", NULL};
+      "run.max_wall_s", "run.threads", "run.min_center_distance", "output.file", NULL};
   const fib_scene_keyinfo *k = fib_scene_keys();
   size_t n = 0;
   for (; k[n].key; n++) {
@@ -198,7 +198,7 @@ static const struct {
     {"run.stepper", "rk8pd", 0}, {"run.rtol", "1e-6", 1e-6},
     {"run.atol", "1e-12", 1e-12}, {"run.max_flips", "4", 4},
     {"run.max_steps", "1000", 1000}, {"run.max_wall_s", "3600", 3600},
-    {"run.min_center_distance", "0", 0}, {"output.file", "out/run 1.h5", 0},
+    {"run.threads", "2", 2}, {"run.min_center_distance", "0", 0}, {"output.file", "out/run 1.h5", 0},
     {"model.lub_cutoff", "3", 3}, {"model.lub_wall_cutoff", "5", 5},
     {"model.lub_wall_cutoff", "2", 2},
 };
@@ -276,6 +276,7 @@ static const struct {
     {"run.max_steps", "-5", FIB_ERANGE},
     {"run.max_wall_s", "-1", FIB_ERANGE},
     {"run.min_center_distance", "-0.5", FIB_ERANGE},
+    {"run.threads", "-1", FIB_ERANGE}, {"run.threads", "65", FIB_ERANGE},
     {"model.lub_cutoff", "2.99", FIB_ERANGE},
     {"model.lub_wall_cutoff", "1.5", FIB_ERANGE},
     {"model.lub_wall_cutoff", "5.01", FIB_ERANGE},
@@ -665,7 +666,7 @@ END_TEST
 START_TEST(test_value_at) {
   set_ok(S, "fiber.2.z0", "25");
   set_ok(S, "fiber.3.N", "8");
-  const size_t n_keys = 32, n_fiber = 9;
+  const size_t n_keys = 33, n_fiber = 9;
   ck_assert_uint_eq(fib_scene_value_count(S), n_keys + 2 * n_fiber);
   fib_scene_value v;
   ck_assert_int_eq(fib_scene_value_at(S, 0, &v), FIB_SUCCESS);
