@@ -165,6 +165,10 @@ bench:
 	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_velocity | tee out/bench/velocity.csv
 	@# Flops per evaluation counted under callgrind (a few minutes), then the rate.
 	$(PYTHON) scripts/bench_flops.py out/bench/velocity.csv --bench $(BUILD)/bench/bench_velocity
+	@# The pair kernels: pairs per second per rung, ISA variant and thread count,
+	@# and this machine's FMA peak (the README's performance table).
+	$(BUILD)/bench/bench_peak | tee out/bench/peak.csv
+	$(PYTHON) scripts/bench_pairs.py $(BUILD)/bench/bench_pairs --out out/bench/pairs.md
 	@# The speed/accuracy trade: its scenes are independent, so two processes
 	@# (one per core; each times its own CPU), then one merged table.
 	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_trade --scenes=default --out=out/bench/trade-1.csv & p=$$!; \

@@ -51,6 +51,7 @@
 #include <gsl/gsl_errno.h>
 #include <hdf5.h>
 #include <mpi.h>
+#include <omp.h>
 
 #include "sweep_prog.h"
 
@@ -115,6 +116,9 @@ int main(int argc, char **argv) {
   int loud = env_rank() == 0;
   int code = fs_parse_args(argc, argv, &opt, loud);
   if (code) return code;
+  /* run.threads = 0 (automatic) means one thread per rank: the ranks fill the
+   * cores.  An explicit run.threads still gets its count. */
+  omp_set_num_threads(1);
   char isa_msg[256];
   if (fib_isa_from_env(isa_msg, sizeof isa_msg)) {
     if (loud) fprintf(stderr, PROG ": %s\n", isa_msg);

@@ -498,9 +498,7 @@ int sweep_build(sweep *sw, const scene_ini *ini, const char *file, size_t r, fib
     /* output.file names the run's place in the sweep file (not part of the id). */
     char where[SWEEP_ID_LEN + 8];
     snprintf(where, sizeof where, "/runs/%s", id);
-    /* run.threads = 0 (automatic) is one thread per rank: the ranks fill the cores. */
     if ((st = fib_scene_set(s, "output.file", where, why, sizeof why)) != FIB_SUCCESS ||
-        (s->threads == 0 && (st = fib_scene_set(s, "run.threads", "1", why, sizeof why)) != FIB_SUCCESS) ||
         (st = fib_scene_validate(s, NULL, 0, why, sizeof why)) != FIB_SUCCESS)
       st = fib_error_raise(st, msg, len, "%s: run %zu: %s", file, r + 1, why);
   }

@@ -12,6 +12,10 @@ and sign flips are not counted.  The difference of the two runs over 2 is the
 count of one evaluation, without set-up.  Dividing by the time per evaluation
 of the table gives the flop rate.
 
+The count runs the scalar pair kernels (FIBFLOW_ISA=scalar: callgrind cannot
+run AVX-512, and vector remainders would inflate the count), so the rate is
+useful flops per second of the timed (fastest) variant.
+
 Rows too slow to run under callgrind (more than --max-us native microseconds
 per evaluation, callgrind being ~50x slower) are left uncounted (nan).
 
@@ -134,7 +138,7 @@ def flops_per_eval(bench, rung, n, tmp):
         out = os.path.join(tmp, "cg.%s.%d.%d" % (rung, n, k))
         subprocess.run(["valgrind", "--tool=callgrind", "--dump-instr=yes", "--callgrind-out-file=" + out,
                         bench, "--evals=%s:%d:%d" % (rung, n, k)],
-                       check=True, capture_output=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+                       check=True, capture_output=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1", FIBFLOW_ISA="scalar"))
         counts.append(count_flops(out))
     return (counts[1] - counts[0]) / 2.0
 

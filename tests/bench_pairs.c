@@ -11,7 +11,10 @@
  * (builds with threads use BENCH_THREADS threads, default 1).
  *
  *   bench_pairs [SECONDS] [RUNG:N ...]   CSV rung,N,op,seconds_per_op,reps
- * default rungs rpy, rpy-wall1, rpy-wall2 at N = 20, 100, 400, 2000. */
+ * default rungs rpy, rpy-wall1, rpy-wall2 at N = 20, 100, 400, 2000;
+ *   bench_pairs --dump RUNG:N           the cloud and U = M F, one bead a line
+ *                                       "x y z Fx Fy Fz Ux Uy Uz" (%.17g), for
+ *                                       checking another code on the same input. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -84,8 +87,35 @@ static int one(const char *rung, size_t n, double min_s) {
   return 0;
 }
 
+static int dump(const char *arg) {
+  char name[64];
+  size_t n;
+  if (sscanf(arg, "%63[^:]:%zu", name, &n) != 2 || n < 2 || !fib_mobility_lookup(name)) {
+    fprintf(stderr, "bench_pairs: --dump RUNG:N with a registered rung, N >= 2\n");
+    return 2;
+  }
+  const fib_mobility_type *T = fib_mobility_lookup(name);
+  long walls = (T->caps & FIB_MOB_WALL2) ? 2 : (T->caps & FIB_MOB_WALL1) ? 1 : 0;
+  double *r = malloc(3 * n * sizeof *r), *F = malloc(3 * n * sizeof *F), *U = malloc(3 * n * sizeof *U);
+  fib_mobility *m = fib_mobility_alloc(T, n, walls, 26.0, NULL);
+  if (!r || !F || !U || !m) return 1;
+  cloud(n, r, F);
+  fib_mobility_apply(m, r, F, U);
+  for (size_t i = 0; i < n; i++) {
+    for (int p = 0; p < 3; p++) printf("%.17g ", r[3 * i + (size_t)p]);
+    for (int p = 0; p < 3; p++) printf("%.17g ", F[3 * i + (size_t)p]);
+    printf("%.17g %.17g %.17g\n", U[3 * i], U[3 * i + 1], U[3 * i + 2]);
+  }
+  fib_mobility_free(m);
+  free(r);
+  free(F);
+  free(U);
+  return 0;
+}
+
 int main(int argc, char **argv) {
   double min_s = 0.2;
+  if (argc == 3 && strcmp(argv[1], "--dump") == 0) return dump(argv[2]);
   int k = 1;
   if (argc > 1 && strchr(argv[1], ':') == NULL) min_s = atof(argv[k++]);
   printf("rung,N,op,seconds,reps\n");

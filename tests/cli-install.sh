@@ -25,8 +25,10 @@ libdir="$stage/opt/fib/lib"
 if ${CC:-cc} -std=c99 $san $cflags tests/install_example.c -o "$tmp/ex_shared" -L"$libdir" -lfibflow \
      $(pkg-config --libs gsl hdf5-openmpi) -lm 2>"$tmp/cc1" &&
    LD_LIBRARY_PATH="$libdir" "$tmp/ex_shared" >/dev/null; then ok; else ko "shared build/run"; cat "$tmp/cc1"; fi
-if ${CC:-cc} -std=c99 $san $cflags tests/install_example.c -o "$tmp/ex_static" "$libdir/libfibflow.a" \
-     $(pkg-config --libs gsl hdf5-openmpi lapacke openblas) -lm 2>"$tmp/cc2" &&
+# The static link takes everything from the .pc's --static libs (Libs.private:
+# the OpenMP runtime, libm; Requires.private: LAPACKE, OpenBLAS).
+static_libs=$(pkg-config --static --libs fibflow | sed "s#-L/opt/fib/lib##; s#-lfibflow#$libdir/libfibflow.a#")
+if ${CC:-cc} -std=c99 $san $cflags tests/install_example.c -o "$tmp/ex_static" $static_libs 2>"$tmp/cc2" &&
    "$tmp/ex_static" >/dev/null; then ok; else ko "static build/run"; cat "$tmp/cc2"; fi
 make -s --no-print-directory uninstall DESTDIR="$stage" PREFIX=/opt/fib SANITIZE="${SANITIZE:-0}" >/dev/null 2>&1
 left=$(find "$stage" -type f | wc -l)
