@@ -1,6 +1,6 @@
 # fibflow -- build, test, demo, install.  See README.md.
 #
-#   make demo        run the embedded default scene -> out/demo.h5
+#   make demo        run the embedded default scene -> out/demo.h5 (+ out/demo.vtu.series for ParaView)
 #   make check       build and run every suite (unit, physics, CLI, scripts)
 #   make check-faults  the fault-injection suite alone (under 3 minutes)
 #   make deps        install missing Debian/pip packages (as root) or print the command
@@ -173,6 +173,7 @@ demo:
 	@$(MAKE) --no-print-directory all
 	@mkdir -p out
 	$(FIBFLOW) -o out/demo.h5
+	$(PYTHON) scripts/fibflow_vtk.py out/demo.h5 --force
 
 deps:
 	@sh .ci/deps
