@@ -68,8 +68,8 @@ ISA_VARIANTS := avx2 avx512
 ISA_FLAGS_avx2   := -mavx2 -mfma -ffp-contract=fast -DFIB_ISA_AVX2
 ISA_FLAGS_avx512 := -mavx512f -mavx512dq -mavx512vl -mfma -mprefer-vector-width=512 \
   -ffp-contract=fast -DFIB_ISA_AVX512
-LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/isa-%/pair_kernels.o)
-PIC_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/pic/lib/isa-%/pair_kernels.o)
+LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/pair_kernels_%.o)
+PIC_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/pic/lib/pair_kernels_%.o)
 # Vectorised loops: `omp simd` pragmas, sqrt without errno.
 KERNEL_FLAGS := -fopenmp-simd -fno-math-errno
 DRV_OBJ  := $(DRV_COMMON:%.c=$(BUILD)/%.o)
@@ -84,6 +84,9 @@ SHARED   := $(BUILD)/libfibflow.so.$(VERSION)
 
 .PHONY: all check check-run check-faults demo deps install uninstall valgrind clean bench tests
 .DEFAULT_GOAL := all
+# No built-in "program from object" rule: with it make tries to remake the
+# dependency files pair_kernels_avx2.d from pair_kernels_avx2.d.o.
+%: %.o
 .SECONDARY:
 
 all: $(STATIC) $(SHARED) $(FIBFLOW) $(FIBFLOW_SWEEP)
@@ -109,15 +112,18 @@ $(BUILD)/pic/%.o: %.c $(BUILD)/flags
 
 $(BUILD)/lib/pair_kernels.o $(BUILD)/pic/lib/pair_kernels.o: ALL_CFLAGS += $(KERNEL_FLAGS)
 
-$(BUILD)/lib/isa-%/pair_kernels.o: lib/pair_kernels.c $(BUILD)/flags
+$(BUILD)/lib/pair_kernels_%.o: lib/pair_kernels.c $(BUILD)/flags
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -MMD -MP -c $< -o $@
 
-$(BUILD)/pic/lib/isa-%/pair_kernels.o: lib/pair_kernels.c $(BUILD)/flags
+$(BUILD)/pic/lib/pair_kernels_%.o: lib/pair_kernels.c $(BUILD)/flags
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -fPIC -MMD -MP -c $< -o $@
 
+# The archive is rebuilt from scratch: `ar r` keeps members of objects that no
+# longer exist, and members are named by basename.
 $(STATIC): $(LIB_OBJ)
+	rm -f $@
 	$(AR) rcs $@ $^
 
 $(SHARED): $(PIC_OBJ)

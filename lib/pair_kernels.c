@@ -52,7 +52,7 @@
 
 /* Free-space RPY coefficients f, g' (g' = g/r^2, so that g r^r^ F = g' d (d.F))
  * for the separation d, r2 = |d|^2, in units of mu0 (lib/rpy_kernels.h). */
-INLINE void rpy_fg(double r2, double a, double *f, double *gp) {
+INLINE void rpy_fg(double r2, double a, double inva, double *f, double *gp) {
   /* Selects as arithmetic masks (0.0 or 1.0): GCC if-converts ternaries whose
    * arms it sank a division into only with AVX-512 masking, so the AVX2 and
    * scalar variants would not vectorise. */
@@ -61,7 +61,7 @@ INLINE void rpy_fg(double r2, double a, double *f, double *gp) {
   const double inv = 1.0 / (r + (1.0 - ok)); /* r = 0: coincident, g r^r^ = 0 */
   const double inv2 = inv * inv, s = 0.75 * a * inv, q = a * a * inv2;
   const double ff = s * (1.0 + (2.0 / 3.0) * q), gf = s * (1.0 - 2.0 * q);
-  const double fn = 1.0 - (9.0 / 32.0) * r / a, gn = (3.0 / 32.0) * r / a;
+  const double fn = 1.0 - (9.0 / 32.0) * r * inva, gn = (3.0 / 32.0) * r * inva; /* no division in the loop */
   *f = far * ff + (1.0 - far) * fn;
   *gp = ok * (far * gf + (1.0 - far) * gn) * inv2;
 }
@@ -100,6 +100,7 @@ INLINE void mf_rows(const fib_soa *v, double a, double h, const int walls, size_
   const double *fx = v->fx, *fy = v->fy, *fz = v->fz;
   double *ux = v->ux, *uy = v->uy, *uz = v->uz;
   const size_t n = v->n;
+  const double inva = 1.0 / a;
   (void)h;
   for (size_t i = i0; i < i1; i++) {
     const double xi = x[i], yi = y[i], zi = z[i], fix = fx[i], fiy = fy[i], fiz = fz[i];
@@ -126,7 +127,7 @@ SIMD_REDUCE
       const double fjx = fx[j], fjy = fy[j], fjz = fz[j];
       const double dxy2 = dx * dx + dy * dy;
       double f, gp;
-      rpy_fg(dxy2 + dz * dz, a, &f, &gp);
+      rpy_fg(dxy2 + dz * dz, a, inva, &f, &gp);
       const double dFj = dx * fjx + dy * fjy + dz * fjz, dFi = dx * fix + dy * fiy + dz * fiz;
       double ui0 = f * fjx + gp * dx * dFj, ui1 = f * fjy + gp * dy * dFj, ui2 = f * fjz + gp * dz * dFj;
       double uj0 = f * fix + gp * dx * dFi, uj1 = f * fiy + gp * dy * dFi, uj2 = f * fiz + gp * dz * dFi;
@@ -166,13 +167,13 @@ static void ISA(mf)(const fib_soa *v, double a, double h, int walls, size_t i0, 
 /* Free-space stresslet coefficients (lib/rpy_kernels.h) divided by the powers of
  * r that turn r^ into d: dU = alpha' E.d + beta' d (d.E.d), alpha' = alpha/r,
  * beta' = beta/r^3; zero for coincident centres. */
-INLINE void stresslet_ab(double r2, double a, double *al, double *be) {
+INLINE void stresslet_ab(double r2, double a, double inva, double *al, double *be) {
   const double r = sqrt(r2);
   const double far = (double)(r >= 2.0 * a), ok = (double)(r > 0.0); /* masks, as in rpy_fg */
   const double inv = 1.0 / (r + (1.0 - ok)), inv2 = inv * inv;
   const double a2 = a * a, a5r4 = a2 * a2 * a * inv2 * inv2;
   const double alf = -(8.0 / 3.0) * a5r4, bef = -2.5 * a2 * a * inv2 + (20.0 / 3.0) * a5r4;
-  const double aln = (5.0 * r2 - 12.0 * a * r) / (24.0 * a), ben = -5.0 * r2 / (96.0 * a);
+  const double aln = (5.0 * r2 - 12.0 * a * r) * (inva / 24.0), ben = -5.0 * r2 * (inva / 96.0);
   *al = ok * (far * alf + (1.0 - far) * aln) * inv;
   *be = ok * (far * bef + (1.0 - far) * ben) * inv * inv2;
 }
@@ -194,6 +195,7 @@ INLINE void st_rows(const fib_soa *v, const double *exz, double a, double h, con
   const double *x = v->x, *y = v->y, *z = v->z, *zm = v->zm;
   double *ux = v->ux, *uy = v->uy, *uz = v->uz;
   const size_t n = v->n;
+  const double inva = 1.0 / a;
   (void)h;
   for (size_t i = i0; i < i1; i++) {
     const double xi = x[i], yi = y[i], zi = z[i], ei = exz[i];
@@ -213,7 +215,7 @@ SIMD_REDUCE
     for (size_t j = i + 1; j < n; j++) {
       const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j], ej = exz[j];
       double al, be;
-      stresslet_ab(dx * dx + dy * dy + dz * dz, a, &al, &be);
+      stresslet_ab(dx * dx + dy * dy + dz * dz, a, inva, &al, &be);
       /* E = Exz (x^z^ + z^x^): E.d = Exz (dz, 0, dx), d.E.d = 2 Exz dx dz.  On i from
        * j's stresslet with d = x_i - x_j; on j from i's with -d (kernel odd in d). */
       const double ddz = 2.0 * dx * dz;
