@@ -29,7 +29,7 @@
 
 #define MOBILITY_BEADS_MAX 1000 /* the dense matrix has 9 B^2 entries */
 
-/* The embedded default scene (physics.md section 10): the defaults, stopped
+/* The embedded default scene (doc/model.md section 10): the defaults, stopped
  * after three flips so that `fibflow` alone is a short demonstration. */
 static const char default_scene_name[] = "(default scene)";
 static const char default_scene[] =
@@ -132,7 +132,7 @@ static void print_help(void) {
   fputs(usage_line, stdout);
   fputs("\n"
         "Simulates flexible bead-spring fibers in Stokes flow between walls and writes\n"
-        "an H5MD file (physics.md section 7).  Without SCENE.ini the embedded default\n"
+        "an H5MD file (doc/model.md section 7).  Without SCENE.ini the embedded default\n"
         "scene runs: the defaults below with run.max_flips = 3.\n"
         "\n"
         "  --set section.key=value  override one scene key (after the file; repeatable)\n"

@@ -2,7 +2,7 @@
  *
  * Not library API, and free of MPI (so it is unit-tested in tests/check_sweep.c):
  * fibflow-sweep reads a sweep file with scene_ini (the base scene: the same
- * keys as fibflow) plus two sections registered here (physics.md section 10):
+ * keys as fibflow) plus two sections registered here (doc/model.md section 10):
  *
  *   [sweep]              each key a scene key, each value a comma-separated list
  *   fiber.z0 = 5, 10, 15
@@ -119,7 +119,7 @@ char *sweep_resolved_text(const fib_scene *s);
 int sweep_value(const fib_scene *s, const char *key, fib_scene_value *v);
 
 /* The equivalent vm = 1 values of a scene run at flow.vm = alpha > 0
- * (physics.md section 1): velocities (flow.vm, flow.shear_rate) and forces
+ * (doc/model.md section 1): velocities (flow.vm, flow.shear_rate) and forces
  * (fiber.k, fiber.A, channel.repulsion, and fiber.K.*) divided by alpha, times
  * (run.t_end, run.dt_out) multiplied by alpha, chosen by the keys' units.
  * Keys are "equivalent.<key>".  Returns the number written to eq[0..max), 0

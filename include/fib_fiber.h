@@ -1,11 +1,11 @@
 /* fib_fiber.h -- elastic energy, forces and force Jacobian of one bead-spring fiber.
  *
- * Units (physics.md section 1): lengths in bead diameters d, forces in
+ * Units (doc/model.md section 1): lengths in bead diameters d, forces in
  * f0 = pi eta d v_m, energies in f0 d.  Positions are interleaved,
  * r[3*i + c] for bead i = 0..n-1 and component c = x, y, z.  Dense matrices are
  * row-major.
  *
- * Model (Slowicka et al., seed-model.tex Sec. II.B; Gauger & Stark, PRE 74,
+ * Model (Slowicka et al., Slowicka et al. 2012 Sec. II.B; Gauger & Stark, PRE 74,
  * 021907, 2006):
  *   stretching  E_e = (k/2) sum_{i=2..N} (l_i - l0)^2,
  *   bending     E_b = (A/l0) sum_{i=2..N-1} (1 - t^_i . t^_{i+1}),

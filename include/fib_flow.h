@@ -1,4 +1,4 @@
-/* fib_flow.h -- ambient (undisturbed) flows, physics.md section 2.
+/* fib_flow.h -- ambient (undisturbed) flows, doc/model.md section 2.
  *
  * Units: lengths d, velocities v_m, rates v_m/d.  All flows here are
  * unidirectional, v0 = v0_x(z) x^, but the interface is general: a flow type

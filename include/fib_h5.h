@@ -1,4 +1,4 @@
-/* fib_h5.h -- HDF5 output in the H5MD 1.1 layout of physics.md section 7.
+/* fib_h5.h -- HDF5 output in the H5MD 1.1 layout of doc/model.md section 7.
  *
  * A writer fills one run's tree (h5md header, /particles/fiber, /observables,
  * /fibflow, /parameters) under a root group: the file root of a single-run file,

@@ -5,7 +5,7 @@
  *     U = M(r) F + U_amb(r),
  * where M is the 3n x 3n translational mobility (U from F) and U_amb holds every
  * ambient-flow term of the model: v0 at the bead centre, its Faxen correction
- * (a^2/6) lap v0, and the bead-stresslet coupling (physics.md sections 2-4).
+ * (a^2/6) lap v0, and the bead-stresslet coupling (doc/model.md sections 2-4).
  * Units: d, v_m, f0; eta = 1/pi so mu0 = 1/(6 pi eta a) = 1/3.  Arrays are
  * interleaved (r[3i + c]); dense matrices are row-major, M[(3i+a)*3n + 3j+b].
  *
@@ -83,7 +83,7 @@ extern const fib_mobility_type *const fib_mobility_registry[];
 const fib_mobility_type *fib_mobility_lookup(const char *name);
 
 /* Resolve model.rung = auto for a scene: the far-field rung modelling its walls
- * among those registered (physics.md section 10). Never NULL. */
+ * among those registered (doc/model.md section 10). Never NULL. */
 const fib_mobility_type *fib_mobility_auto(const fib_scene *s);
 
 /* Allocate an instance for n beads with channel (walls, h) and a copy of *flow.

@@ -1,7 +1,7 @@
 /* fib_scene.h -- a scene: fibers, channel, ambient flow, model and run options.
  *
  * A scene is filled from text through one validating, key-based setter
- * (physics.md section 10): fib_scene_set(s, "fiber.N", "20", msg, len).  Keys
+ * (doc/model.md section 10): fib_scene_set(s, "fiber.N", "20", msg, len).  Keys
  * are "section.key" (the section is what precedes the last dot, so
  * "fiber.2.z0" is key z0 of section fiber.2).  Defaults are the seed's standard
  * run.  fib_scene_set checks the type and range of one value; fib_scene_validate
@@ -146,7 +146,7 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
 size_t fib_scene_value_count(const fib_scene *s);
 
 /* The idx-th resolved key/value (0 <= idx < count), in a stable order (the
- * table order of physics.md section 10, fibers 2.. after fiber 1).
+ * table order of doc/model.md section 10, fibers 2.. after fiber 1).
  * FIB_ERANGE past the end.  v->s points into the scene. */
 int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v);
 

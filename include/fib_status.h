@@ -58,7 +58,7 @@ int fib_error_raise(int status, char *msg, size_t len, const char *fmt, ...)
 #endif
     ;
 
-/* How a run ended (physics.md section 7): one word from a closed list.
+/* How a run ended (doc/model.md section 7): one word from a closed list.
  * X(enum name, word, normal end?) */
 #define FIB_END_LIST(X)                                \
   X(FIB_END_NONE, "running", 0)                        \

@@ -1,6 +1,6 @@
-/* diag.c -- per-fiber diagnostics (fib_diag.h, physics.md section 6).
+/* diag.c -- per-fiber diagnostics (fib_diag.h, doc/model.md section 6).
  *
- * Observables follow the seed's definitions (seed-model.tex Sec. III.B):
+ * Observables follow the seed's definitions (Slowicka et al. 2012 Sec. III.B):
  * middle-bead and mean-bead coordinates, the end-to-end vector (whose x
  * component is the flip event function), the lag behind the ambient flow, the
  * chain length, and the closest approaches to other beads and to the walls.
@@ -87,7 +87,7 @@ void fib_diag_eval(const fib_scene *s, const fib_flow *flow, double t, const dou
     OBS(DX, f) = p[3 * (n - 1)] - p[0];
     OBS(DZ, f) = p[3 * (n - 1) + 2] - p[2];
     /* The seed's lag uses the ambient velocity at the instantaneous centre
-     * (physics.md section 6); v0 is evaluated at (x_M, y_M, z_M). */
+     * (doc/model.md section 6); v0 is evaluated at (x_M, y_M, z_M). */
     double v[3] = {0.0, 0.0, 0.0};
     if (flow) fib_flow_eval(flow, c, v, NULL, NULL);
     OBS(LAG, f) = c[0] - v[0] * t;

@@ -3,7 +3,7 @@
  *
  * Stretching is Hooke's law per bond, bending the Gauger & Stark (PRE 74,
  * 021907, 2006) discretisation E_b = (A/l0) sum (1 - t^_i . t^_{i+1}) as in
- * Slowicka et al. (seed-model.tex Sec. II.B).  The seed prints a closed form of
+ * Slowicka et al. (Slowicka et al. 2012 Sec. II.B).  The seed prints a closed form of
  * the bending force; we do not transcribe it but differentiate the cosine
  * c = u^.w^ of each bond pair (u = t_i, w = t_{i+1}) directly:
  *   dc/du = g_u = (w^ - c u^)/|u|,   dc/dw = g_w = (u^ - c w^)/|w|,
@@ -47,7 +47,7 @@ double fib_fiber_stretch_energy(const fib_fiber *f, const double *r) {
 
 double fib_fiber_bend_energy(const fib_fiber *f, const double *r) {
   /* Summed as |t^_{i+1} - t^_i|^2 / 2, the seed's first form of the same sum
-   * (seed-model.tex Sec. II.B): equal to 1 - t^_i.t^_{i+1} for unit vectors but
+   * (Slowicka et al. 2012 Sec. II.B): equal to 1 - t^_i.t^_{i+1} for unit vectors but
    * free of the cancellation of 1 - cos theta for nearly straight fibers.
    * A zero-length bond makes t^ undefined and the energy NaN (0/0), which the
    * caller sees; fib_fiber_forces reports it as FIB_ENONFINITE. */

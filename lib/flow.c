@@ -1,4 +1,4 @@
-/* flow.c -- ambient flows (fib_flow.h, physics.md section 2).
+/* flow.c -- ambient flows (fib_flow.h, doc/model.md section 2).
  *
  * Every flow here is unidirectional, v0 = v0_x(z) x^, so the only non-zero
  * gradient entry is grad[0*3 + 2] = d v0_x / dz and the Laplacian is
@@ -32,7 +32,7 @@ static void eval_none(const fib_flow *f, const double r[3], double v[3], double 
   put_unidirectional(0.0, 0.0, 0.0, v, grad, lap);
 }
 
-/* Simple shear v0 = gamma z x^ (physics.md section 2). */
+/* Simple shear v0 = gamma z x^ (doc/model.md section 2). */
 static void eval_shear(const fib_flow *f, const double r[3], double v[3], double grad[9],
                        double lap[3]) {
   const double g = f->shear_rate;
@@ -40,7 +40,7 @@ static void eval_shear(const fib_flow *f, const double r[3], double v[3], double
 }
 
 /* Plane Poiseuille v0 = 4 v_m z (h - z)/h^2 x^, so d v0_x/dz = 4 v_m (h - 2z)/h^2
- * and Laplacian -8 v_m/h^2 x^ (physics.md section 2). */
+ * and Laplacian -8 v_m/h^2 x^ (doc/model.md section 2). */
 static void eval_poiseuille(const fib_flow *f, const double r[3], double v[3], double grad[9],
                             double lap[3]) {
   const double z = r[2], h = f->h, c = 4.0 * f->vm / (h * h);

@@ -1,6 +1,6 @@
-/* h5.c -- HDF5 output in the H5MD 1.1 layout of physics.md section 7 (fib_h5.h).
+/* h5.c -- HDF5 output in the H5MD 1.1 layout of doc/model.md section 7 (fib_h5.h).
  *
- * Layout decisions (the contract is physics.md section 7; H5MD 1.1 is
+ * Layout decisions (the contract is doc/model.md section 7; H5MD 1.1 is
  * de Buyl, Colberg & Hoefling, CPC 185 (2014) 1546, releases/h5md-1.1.0):
  * - Every string attribute is a FIXED-length, NUL-terminated string of exactly
  *   strlen + 1 bytes, scalar dataspace.  H5MD 1.1 mandates fixed-length

@@ -17,7 +17,7 @@ static double image_geometry(const double xi[3], const double xj[3], double a, d
 void fib_lub_wall_of(const double xi[3], const double xj[3], double a, double W[9]) {
   double e[3], hh, Rn = image_geometry(xi, xj, a, e, &hh);
   const double ex = e[0], ey = e[1], ez = e[2], R2 = 1.0 / (Rn * Rn), R4 = R2 * R2;
-  /* hydro-reference 2.4, Delta M^OmegaF, units 1/(8 pi eta a^2) */
+  /* doc/hydrodynamics.md 2.4, Delta M^OmegaF, units 1/(8 pi eta a^2) */
   const double g1 = R2, g2 = 2.0 * (6.0 * hh * ez * ez * R2 + (1.0 - 10.0 * ez * ez) * R4),
                g3 = -2.0 * ez * (3.0 * hh * R2 - 5.0 * R4), g4 = -2.0 * ez * (hh * R2 - R4);
   W[0] = g3 * ex * ey;
@@ -34,7 +34,7 @@ void fib_lub_wall_of(const double xi[3], const double xj[3], double a, double W[
 void fib_lub_wall_ot(const double xi[3], const double xj[3], double a, double W[9]) {
   double e[3], hh, Rn = image_geometry(xi, xj, a, e, &hh);
   const double ex = e[0], ey = e[1], ez = e[2], R3 = 1.0 / (Rn * Rn * Rn);
-  /* hydro-reference 2.4, Delta M^OmegaT, units 1/(8 pi eta a^3) */
+  /* doc/hydrodynamics.md 2.4, Delta M^OmegaT, units 1/(8 pi eta a^3) */
   const double q1 = 0.5 * (1.0 - 6.0 * ez * ez) * R3, q2 = -1.5 * R3, q3 = 3.0 * ez * R3, q4 = 3.0 * R3;
   W[0] = q1 + q2 * ex * ex + q4 * ey * ey;
   W[1] = W[3] = (q2 - q4) * ex * ey;

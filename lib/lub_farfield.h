@@ -3,18 +3,18 @@
  * scene's walls (rpy, rpy-wall1, rpy-wall2) extended to torques and rotations.
  * Not installed, not API.
  *
- * Units: fibflow's (eta = 1/pi, physics.md 1), so mu0 = 1/(6a), mu0^r = 1/(8a^3) and
+ * Units: fibflow's (eta = 1/pi, doc/model.md 1), so mu0 = 1/(6a), mu0^r = 1/(8a^3) and
  * 1/(8 pi eta a^2) = 1/(8a^2).  Target i, source j; r = x_i - x_j, r^ = r/|r|.
  *
  * Free space (RPY, Rotne & Prager 1969; rotation and overlap blocks: Wajnryb, Mizerski,
- * Zuk & Szymczak, J. Fluid Mech. 731, R3, 2013; hydro-reference 1), through the
+ * Zuk & Szymczak, J. Fluid Mech. 731, R3, 2013; doc/hydrodynamics.md 1), through the
  * JO-normalised mobility functions of fib_lub_pair_rpy (so the grand matrix and the
  * two-body far-field resistance the rung subtracts come from one formula):
  *   M^OO_ij = mu0^r (y12c I + (x12c - y12c) r^r^),
  *   M^OU_ij = -(y12b/(4 pi eta a^2)) eps.r^   (Omega_i = mu_tr F_j x r^),   M^UO_ij = M^OU_ij,
  *   self: M^OO_ii = mu0^r I, M^OU_ii = 0.  (M^UU comes from the far-field rung itself.)
  * One wall at z = 0 (Rotne-Prager-Blake rotation blocks, Swan & Brady, Phys. Fluids 19,
- * 113306, 2007; the explicit forms and the rolling sign of hydro-reference 2.3-2.4, whose
+ * 113306, 2007; the explicit forms and the rolling sign of doc/hydrodynamics.md 2.3-2.4, whose
  * printed Swan-Brady sign is opposite): with R = (x_i - x_j, y_i - y_j, z_i + z_j)/a,
  * e = R/|R|, h^ = z_j/(z_i + z_j),
  *   dM^OF_ij in units 1/(8 pi eta a^2): g1 = R^-2, g2 = 2[6 h^ e_z^2 R^-2 + (1 - 10 e_z^2) R^-4],
@@ -29,7 +29,7 @@
  *   dM^UT_ij = (dM^OF_ji)^T; i = j gives the self terms (e.g. Omega_y = (3/32)(a/z)^4
  *   F_x/(6 pi eta a^2): rolling).  Top wall z = h by mirroring x~ = (x, y, h - z),
  *   P = diag(1, 1, -1): dM^OT_top = P dM^OT P, dM^OF_top = -P dM^OF P (rotations are
- *   pseudovectors, hydro-reference 3.1).  Both kernels are checked against the curl of the
+ *   pseudovectors, doc/hydrodynamics.md 3.1).  Both kernels are checked against the curl of the
  *   generated translational kernel (lib/wall_kernels_gen.c) by finite differences in
  *   tests/check_lub.c.
  * Overlap damping (Balboa Usabiaga, Delmotte & Donev 2017; lib/mobility_wall.c): every
@@ -66,7 +66,7 @@ void fib_lub_far_grand(size_t n, double a, long walls, const double *xt, const d
 /* M6[36] (row-major, order Omega, U) = b^2 times the one-bead far-field self mobility
  * at the clamped centre x~ with one wall: the bottom one (top = 0, x = x~) or the top
  * one (top = 1, x = the mirrored centre), i.e. the bead-wall two-body restriction of
- * the far-field model that the rung subtracts (hydro-reference 5.5). */
+ * the far-field model that the rung subtracts (doc/hydrodynamics.md 5.5). */
 void fib_lub_far_wall_self(double a, const double x[3], double b, int top, double M6[36]);
 
 #endif

@@ -140,7 +140,7 @@ void fib_lub_wall_exact(double eps, double W[FIB_LUB_WALL_N]) {
   if (!(eps >= FIB_LUB_GAP_MIN)) eps = FIB_LUB_GAP_MIN;
   if (eps > FIB_LUB_WALL_EPS_MAX) eps = FIB_LUB_WALL_EPS_MAX;
   const double u = log(eps), L = -u;
-  /* Regular parts plus the singular terms of hydro-reference 4.4. */
+  /* Regular parts plus the singular terms of doc/hydrodynamics.md 4.4. */
   W[FIB_LUB_W_PERP] = wall_spline(0, u) + 1.0 / eps + 0.2 * L;
   W[FIB_LUB_W_FSTAR] = wall_spline(1, u) + (8.0 / 15.0) * L;
   W[FIB_LUB_W_GSTAR] = wall_spline(2, u) + 0.1 * L;

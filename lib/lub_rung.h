@@ -11,11 +11,11 @@
  *
  * Defaults and why (measured in tests/check_lub.c):
  *   pair: 6a, taper 1a.  The far field's own two-body error (RPY vs the exact
- *     functions of hydro-reference 5.3; worst x11a = 1 - 15/(4 s^4) + ...) is 0.6 % at
+ *     functions of doc/hydrodynamics.md 5.3; worst x11a = 1 - 15/(4 s^4) + ...) is 0.6 % at
  *     r = 5a, 0.29 % at 6a, so with full correction to 5a the rung stays within 0.5 %
  *     of the exact two-body mobility at every distance.
  *   wall: centre height 4a, taper 1a.  The far field's own error of the one-wall
- *     self mobility (RPY-Blake against Brenner / O'Neill, hydro-reference 4.3) is 0.90 %
+ *     self mobility (RPY-Blake against Brenner / O'Neill, doc/hydrodynamics.md 4.3) is 0.90 %
  *     perpendicular (0.24 % parallel) at 3a, 0.46 % at 3.5a and 0.26 % (0.08 %) at 4a,
  *     so the rung is within 1 % of the exact sphere-wall mobility at every height (the
  *     table covers gaps up to FIB_LUB_WALL_EPS_MAX = 4, i.e. cutoffs <= 5a).
@@ -59,7 +59,7 @@ int fib_lub_set_strain_coupling(fib_mobility *m, int on);
 int fib_lub_resistance(const fib_mobility *m, const double *r, double *R);
 
 /* The far-field rung of a channel with `walls` walls (0 rpy, 1 rpy-wall1, 2 rpy-wall2;
- * physics.md 3), or NULL. */
+ * doc/model.md 3), or NULL. */
 const fib_mobility_type *fib_lub_far_type(long walls);
 
 #endif

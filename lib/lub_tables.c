@@ -2,7 +2,7 @@
  * change the script and run `python3 scripts/derive/lub_tables.py`; with --check it
  * recomputes and exits 1 if this file is stale.  Layout and evaluation: lib/lub_functions.h.
  *
- * Sources (hydro-reference.md sections 4-5):
+ * Sources (doc/hydrodynamics.md sections 4-5):
  *   two spheres: Jeffrey & Onishi, J. Fluid Mech. 139, 261 (1984) twin-multipole
  *     recurrences as corrected by Townsend, Phys. Fluids 35, 127126 (2023) (X^A, Y^A, Y^B,
  *     Y^C), and Jeffery's (1915) exact sums for X^C, expanded in t = 2/s to t^200, stored as

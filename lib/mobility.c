@@ -24,7 +24,7 @@ const fib_mobility_type *fib_mobility_lookup(const char *name) {
   return NULL;
 }
 
-/* physics.md section 10: auto is the far-field rung that models the scene's
+/* doc/model.md section 10: auto is the far-field rung that models the scene's
  * walls: 0 -> rpy, 1 -> rpy-wall1, 2 -> rpy-wall2 (rpy if one is missing). */
 const fib_mobility_type *fib_mobility_auto(const fib_scene *s) {
   static const char *const by_walls[3] = {"rpy", "rpy-wall1", "rpy-wall2"};

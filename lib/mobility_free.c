@@ -1,6 +1,6 @@
 /* mobility_free.c -- the `free` rung: free draining, no hydrodynamic interaction.
  *   U_i = v0(r_i) + (a^2/6) lap v0(r_i) + mu0 F_i,   mu0 = 1/(6 pi eta a) = 1/3
- * (physics.md section 3; hydro-reference.md section 6.1).  The cheapest rung and
+ * (doc/model.md section 3; doc/hydrodynamics.md section 6.1).  The cheapest rung and
  * the baseline of the ladder: without pair terms a straight aligned fiber never
  * starts to tumble. */
 #include <string.h>

@@ -5,7 +5,7 @@
 #include "fib_mobility.h"
 
 /* U[3n] = v0(r_i) + (a^2/6) lap v0(r_i): the ambient velocity of a free sphere
- * by Faxen's first law (Faxen 1922; hydro-reference.md section 6), overwritten. */
+ * by Faxen's first law (Faxen 1922; doc/hydrodynamics.md section 6), overwritten. */
 void fib_mobility_faxen(const fib_mobility *m, const double *r, double *U);
 
 /* The unbounded RPY rung's parts, reused by the rungs built on it

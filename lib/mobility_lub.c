@@ -6,7 +6,7 @@
  * Resistance (torques and rotations included; lib/lub_farfield.h for M^far):
  *   R = (M^far)^-1 + sum_pairs w(r/a) (R^2B - R^2B,far) + sum_beads,walls w(z/a) (R^W - R^W,far)
  *   M^far     6n x 6n FT grand mobility of the rung auto picks for the walls (rpy,
- *             rpy-wall1, rpy-wall2: physics.md 3), its translational block taken from
+ *             rpy-wall1, rpy-wall2: doc/model.md 3), its translational block taken from
  *             that rung itself, damped and clamped as it is;
  *   R^2B      exact 12 x 12 two-sphere resistance from the JO functions (lub_functions.h;
  *             Jeffrey & Onishi 1984: A = 6 pi eta a [X^A dd + Y^A (I - dd)],
@@ -393,7 +393,7 @@ static int wall_block(const fib_mobility *m, const double *r, const lub_view *v,
   /* Exact R^W (lub_functions.h): F = 6 pi eta a [F* U_par + lambda_perp U_z]
    * + s 8 pi eta a^2 G* z^ x Omega, T = -s 8 pi eta a^2 G* z^ x U + 8 pi eta a^3
    * [G_r Omega_par + Z_r Omega_z], s = +1 for the wall below the bead, -1 above
-   * (the mirror image, det P = -1, hydro-reference 3.1). */
+   * (the mirror image, det P = -1, doc/hydrodynamics.md 3.1). */
   const double Z[9] = {0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0}; /* [z^ x] */
   const double cpl = (k ? -1.0 : 1.0) * 2.0 * cB * W[FIB_LUB_W_GSTAR];
   memset(D, 0, 36 * sizeof *D);
@@ -693,7 +693,7 @@ int fib_lub_resistance(const fib_mobility *m, const double *r, double *R) {
   return FIB_SUCCESS;
 }
 
-/* lub accepts what its far-field rung accepts (physics.md 3). */
+/* lub accepts what its far-field rung accepts (doc/model.md 3). */
 static int lub_accepts(const fib_scene *s, char *msg, size_t len) {
   const fib_mobility_type *far = fib_lub_far_type(s->walls);
   if (!far)

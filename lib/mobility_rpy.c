@@ -3,8 +3,8 @@
  *   U_i = v0(r_i) + (a^2/6) lap v0(r_i) + mu0 F_i
  *         + sum_{j != i} [ M^RPY(r_i - r_j) F_j + dU^S(r_i - r_j; E0(r_j)) ]
  * Kernels and references in rpy_kernels.h (Rotne & Prager 1969; Wajnryb et al.
- * 2013; physics.md section 4).  Walls are ignored hydrodynamically (they still
- * bound the channel): the crude, cheap end of the wall trade (physics.md 3).
+ * 2013; doc/model.md section 4).  Walls are ignored hydrodynamically (they still
+ * bound the channel): the crude, cheap end of the wall trade (doc/model.md 3).
  *
  * Both pair terms are evaluated once per unordered pair: the mobility block is
  * even in r (M_ij = M_ji) and the stresslet kernel is odd in r^. */

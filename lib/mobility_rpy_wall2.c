@@ -1,6 +1,6 @@
 /* mobility_rpy_wall2.c -- the `rpy-wall2` rung: two no-slip walls at z = 0 and
  * z = h by superposition of single-wall Rotne-Prager-Blake images (as the seed
- * did; Blawzdziewicz & Wajnryb; hydro-reference.md 3.1), for the mobility and
+ * did; Blawzdziewicz & Wajnryb; doc/hydrodynamics.md 3.1), for the mobility and
  * the stresslet coupling, with the overlap damping of lib/mobility_wall.c.
  *
  * Superposition of the truncated single-wall tensors loses positive

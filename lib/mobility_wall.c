@@ -1,7 +1,7 @@
 /* mobility_wall.c -- the parts shared by the wall rungs rpy-wall1 and rpy-wall2:
  * Rotne-Prager-Blake sums over one wall at z = 0 and, by single-wall
- * superposition, a second one at z = h (physics.md sections 3-5;
- * hydro-reference.md sections 2 and 3.1).
+ * superposition, a second one at z = h (doc/model.md sections 3-5;
+ * doc/hydrodynamics.md sections 2 and 3.1).
  *
  *   U = b o [ M^RPY(x~) + sum_walls dM^wall(x~) ] (b o F)
  *   U_amb = v0 + Faxen + free-space stresslet pairs
@@ -13,7 +13,7 @@
  * App. A, which keeps M symmetric positive definite for every centre above the
  * wall and makes a bead's mobility vanish as its centre reaches the wall; the
  * stresslet wall terms get the same treatment so that nothing diverges before
- * the run ends with wall-contact (physics.md 5).  The top wall is the bottom
+ * the run ends with wall-contact (doc/model.md 5).  The top wall is the bottom
  * one in mirrored coordinates (x, y, h - z) with P = diag(1, 1, -1):
  * dM_top = P dM_bot P, dU_top(E) = P dU_bot(P E P) (true tensors, no det P). */
 #include <string.h>

@@ -4,10 +4,10 @@
  * Translational RPY pair mobility for equal spheres of radius a, target minus
  * source r (Rotne & Prager, J. Chem. Phys. 50, 4831, 1969; overlap branch:
  * Wajnryb, Mizerski, Zuk & Szymczak, J. Fluid Mech. 731, R3, 2013;
- * hydro-reference.md section 1):  M_ij = f(r) I + g(r) r^r^, in units of mu0:
+ * doc/hydrodynamics.md section 1):  M_ij = f(r) I + g(r) r^r^, in units of mu0:
  *   r >= 2a:  f = (3a/4r)(1 + 2a^2/(3r^2)),  g = (3a/4r)(1 - 2a^2/r^2)
  *   r <  2a:  f = 1 - 9r/(32a),              g = 3r/(32a)
- * Bead-stresslet coupling (physics.md section 4): the velocity of free bead i
+ * Bead-stresslet coupling (doc/model.md section 4): the velocity of free bead i
  * from torque-free bead j in the local strain E_j is the Faxen average of the
  * exact disturbance of a sphere in pure strain,
  *   dU_i = alpha(r) E_j.r^ + beta(r) r^ (r^.E_j.r^),

@@ -22,7 +22,7 @@ typedef struct lsq { double n, sx, sy, sxx, sxy, x0; } lsq;
 struct fib_run {
   fib_scene *scene;
   size_t B, nf, dim;
-  int planar;       /* state holds (x, z) per bead only (physics.md: model only what the scene needs) */
+  int planar;       /* state holds (x, z) per bead only (doc/model.md: model only what the scene needs) */
   size_t nq;        /* offset of the path integrals in the state: 2B or 3B */
   double *r3, *u3;  /* [3B] full positions and velocities for the RHS of a planar state */
   double *r3h;      /* [3B] full lab-frame positions for the hooks (never used by the RHS) */
@@ -317,7 +317,7 @@ int fib_run_rhs(fib_run *run, double t, const double *y, double *dydt) {
     }
   else
     for (size_t b = 0; b < run->B; b++) dydt[3 * b] -= run->cx;
-  /* q_f' = v0_x(z_M,f): the path integral behind lag_path (physics.md 6). */
+  /* q_f' = v0_x(z_M,f): the path integral behind lag_path (doc/model.md 6). */
   for (size_t f = 0; f < run->nf; f++) {
     double c[3], v[3];
     centroid(run, f, r, c);
@@ -445,7 +445,7 @@ static void bead_name(const fib_run *run, size_t b, size_t *f1, size_t *i1) {
 }
 
 /* FIB_END_SOLVER_FAILURE when the dense mobility at lab positions r[3B] is not
- * positive definite (its Cholesky factorisation fails: physics.md section 7,
+ * positive definite (its Cholesky factorisation fails: doc/model.md section 7,
  * "a factorisation failed"), else 0.  Only while beads are within
  * max(h/4, 5 d) of both walls: the loss needs beads near both walls (rows of k
  * beads at height z above each wall lose it, at h = 50, from k = 9 at z = a,
@@ -575,7 +575,7 @@ static int on_event(size_t k, int dir, double t, const double *y, void *ctx) {
   return 0;
 }
 
-/* Per-fiber tumbling times and migration measures from the flips (physics.md 6). */
+/* Per-fiber tumbling times and migration measures from the flips (doc/model.md 6). */
 static int finish_fiber(fib_run *run, size_t f) {
   fib_fiber_result *r = &run->fr[f];
   size_t m = r->n_flips > 0 ? r->n_flips - 1 : 0;
@@ -621,7 +621,7 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
   o.dt_out = s->dt_out;
   o.max_steps = (unsigned long)s->max_steps;
   o.max_wall_s = s->max_wall_s;
-  o.event_tol = 1e-7; /* flips to 1e-6 in time, with margin (physics.md 6) */
+  o.event_tol = 1e-7; /* flips to 1e-6 in time, with margin (doc/model.md 6) */
   o.interrupt = hooks ? hooks->interrupt : NULL;
   o.interpolate = strcmp(s->output_at, "interpolate") == 0;
   fib_ode_hooks oh = {on_output, on_event, on_step, run};

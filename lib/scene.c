@@ -1,5 +1,5 @@
 /* scene.c -- the scene: one validating key-based setter over a key table
- * (fib_scene.h, physics.md section 10).
+ * (fib_scene.h, doc/model.md section 10).
  *
  * Every key is one row of SCENE_KEYS below: where its value lives (an offset
  * into fib_fiber_spec or fib_scene), its kind, its range, the words it accepts,
@@ -89,7 +89,7 @@ static const word_set OUTPUT_AT = {"output mode", output_at_known, output_at_at}
 static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
 #define PATH NULL /* a word without a list: any non-empty text */
 
-/* The key table, in the order of physics.md section 10.
+/* The key table, in the order of doc/model.md section 10.
  *   F(name, kind, field of fib_fiber_spec, range flags, lo, hi, default, valid, unit, meaning)
  *   S(section, name, kind, field of fib_scene, range flags, lo, hi, word set, ...)
  * Fiber rows come first: their position is the bit of fib_fiber_spec.set_mask.
@@ -602,7 +602,7 @@ size_t fib_scene_first_bead(const fib_scene *s, size_t f) {
 }
 
 /* Bead i (0-based) of a fiber: centre + s_i e, s_i = (i + 1 - (N + 1)/2) l0,
- * e = (cos tilt cos az, cos tilt sin az, sin tilt) (physics.md section 10). */
+ * e = (cos tilt cos az, cos tilt sin az, sin tilt) (doc/model.md section 10). */
 /* cos and sin of angles that are multiples of pi/2 up to rounding (tilt = pi/2
  * gives cos = 6e-17) are exactly 0: the residue would break the scene's
  * symmetries (a vertical fiber's dx would flicker around 0 and count as flips)

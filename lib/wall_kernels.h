@@ -2,7 +2,7 @@
  * building blocks of the wall rungs (rpy-wall1, rpy-wall2).  Not installed, not API.
  *
  * Geometry.  The wall is the plane z = 0 with the fluid above it; the top-wall
- * helpers at the end mirror it to z = h (h = channel width, physics.md 5).
+ * helpers at the end mirror it to z = h (h = channel width, doc/model.md 5).
  * Positions are x[3] = (x, y, z) in the length unit of the bead radius a (the
  * project uses d, a = 1/2).  Bead i (at xi) is the target, bead j (at xj) the
  * source; xi == xj gives the self term.  With the image point xj* = (xj, yj, -zj),
@@ -10,9 +10,9 @@
  * and every kernel depends only on R and the source height zj.  Precondition:
  * zi + zj > 0 (so |R| > 0); nothing is checked in these hot paths.  The kernels are
  * the undamped ones: for a bead centre below z = a the rung evaluates them at
- * z~ = max(z, a) and damps them (hydro-reference.md 2.5, physics.md 5).
+ * z~ = max(z, a) and damps them (doc/hydrodynamics.md 2.5, doc/model.md 5).
  *
- * Kernels (hydro-reference.md 2.1-2.6; Blake, Proc. Camb. Phil. Soc. 70, 303, 1971;
+ * Kernels (doc/hydrodynamics.md 2.1-2.6; Blake, Proc. Camb. Phil. Soc. 70, 303, 1971;
  * Swan & Brady, Phys. Fluids 19, 113306, 2007), Gw = Blake's image tensor:
  *   dM^UF_ij = (1 + a^2/6 lap_xi)(1 + a^2/6 lap_xj) Gw(xi, xj)
  *       the reflected part of the translational RPY block, added to the free-space
@@ -21,14 +21,14 @@
  *   dU_i = (1 + a^2/6 lap_xi)(1 + a^2/10 lap_xj) [image flow of the stresslet
  *       S = (20/3) pi eta a^3 E_j of torque- and force-free bead j in the local
  *       strain E_j] -- the wall image of the bead-stresslet coupling of
- *       physics.md 4 (Swan & Brady's M^US at RPY level, one reflection).  For
+ *       doc/model.md 4 (Swan & Brady's M^US at RPY level, one reflection).  For
  *       xi == xj in shear gdot z x^ it is the lag dU_x/(gdot z) = -(5/16)(a/z)^3
- *       + (1/4)(a/z)^5 - (5/48)(a/z)^7 (physics.md 4, hydro-reference 2.6).
+ *       + (1/4)(a/z)^5 - (5/48)(a/z)^7 (doc/model.md 4, doc/hydrodynamics.md 2.6).
  * The derivatives with respect to the source point act through R AND through zj
  * (Swan & Brady's point: without the latter dM_ij != dM_ji^T).
  *
  * Derivation.  scripts/derive/wall_kernels.py derives both with sympy, asserts the
- * checks listed at the top of lib/wall_kernels_gen.c (no slip, hydro-reference
+ * checks listed at the top of lib/wall_kernels_gen.c (no slip, doc/hydrodynamics.md
  * 2.3/2.4, the free-space limit of the stresslet operator = rpy_kernels.h, the
  * shear lag above) and writes the raw polynomials into lib/wall_kernels_gen.c.
  * Do not edit that file by hand; `... wall_kernels.py --check` tells whether it is
@@ -99,14 +99,14 @@ void fib_wall_stresslet_rot(const double xi[3], const double xj[3], const double
 void fib_wall_stresslet_rot_xz(const double xi[3], const double xj[3], double Exz, double a,
                                double dO[3]);
 
-/* ---- top wall at z = h, by mirroring (hydro-reference 3.1; physics.md 5) ----
+/* ---- top wall at z = h, by mirroring (doc/hydrodynamics.md 3.1; doc/model.md 5) ----
  * x~ = (x, y, h - z), P = diag(1, 1, -1).  Velocities, forces and strains are true
  * tensors (no det P sign):
  *     dM_top(xi, xj)    = P dM_bot(x~i, x~j) P
  *     dU_top(xi, xj; E) = P dU_bot(x~i, x~j; P E P).
  * h is the channel width (same length unit); precondition (h - zi) + (h - zj) > 0.
  * Superposing bottom and top corrections is the seed's two-wall model (rpy-wall2);
- * its errors and narrow-slit breakdown are in hydro-reference 3.1-3.3. */
+ * its errors and narrow-slit breakdown are in doc/hydrodynamics.md 3.1-3.3. */
 void fib_wall_uf_top(const double xi[3], const double xj[3], double a, double h,
                      double M[9]);
 void fib_wall_stresslet_top(const double xi[3], const double xj[3], const double E[9],

@@ -7,7 +7,7 @@
  *
  * Raw one-wall (z = 0) kernels from Blake's image tensor Gw (J. R. Blake, Proc.
  * Camb. Phil. Soc. 70, 303, 1971) with the Faxen operators on both beads (J. W. Swan
- * & J. F. Brady, Phys. Fluids 19, 113306, 2007; hydro-reference.md 2.1-2.6):
+ * & J. F. Brady, Phys. Fluids 19, 113306, 2007; doc/hydrodynamics.md 2.1-2.6):
  *   dM^UF = (3a/4) (1 + a^2/6 lap_x)(1 + a^2/6 lap_y) Gw          [units mu0]
  *   dU    = (1 + a^2/6 lap_x)(1 + a^2/10 lap_y) [-(5/6) a^3 E_bc d/dy_c Gw_ab]
  * (Gw in units 1/(8 pi eta); the y-derivatives act through R = x - y* and h = y3).
@@ -18,8 +18,8 @@
  *   - J + Gw = 0 on z = 0; div_x Gw = 0 and div_y Gw = 0 (symbolic);
  *   - Lorentz reciprocity Gw(x, y) = Gw(y, x)^T (random points, 30 digits);
  *   - its chain-rule derivatives = sympy's d/dx, d/dy of the explicit Gw(x, y);
- *   - dM^UF self term = hydro-reference 2.3 closed forms (symbolic);
- *   - dM^UF pair term = hydro-reference 2.4 f1..f5 and dM(x, y) = dM(y, x)^T at
+ *   - dM^UF self term = doc/hydrodynamics.md 2.3 closed forms (symbolic);
+ *   - dM^UF pair term = doc/hydrodynamics.md 2.4 f1..f5 and dM(x, y) = dM(y, x)^T at
  *     random pairs (30 digits, 1e-20);
  *   - the stresslet operator applied to the Oseen tensor instead of Gw gives exactly
  *     the free-space kernel of lib/rpy_kernels.h (r >= 2a) (symbolic);

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Read fibflow HDF5 output (the H5MD 1.1 layout of physics.md section 7).
+"""Read fibflow HDF5 output (the H5MD 1.1 layout of doc/model.md section 7).
 
 A *run* is the H5MD root of one simulation: the root of a single-run file, or
 ``/runs/<id>`` of a sweep file.  Every function takes that run as an

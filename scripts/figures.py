@@ -10,7 +10,7 @@ Works on any fibflow file (single run) or fibflow-sweep file (many runs under
 
 Figures (each as PNG and PDF, axis units d and d/v_m):
   <name>z_mid     z_mid(t)
-  <name>lag       lag x_M(t) - v0_x(z_M(t)) t (physics.md 6)
+  <name>lag       lag x_M(t) - v0_x(z_M(t)) t (doc/model.md 6)
   <name>dzdx      dz against dx from the 2nd to the 4th flip
   <name>dx        dx(t)
   <name>shapes    (--shapes) fiber shapes through one flip, beads to scale, in a

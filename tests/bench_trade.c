@@ -2,7 +2,7 @@
  * rung that accepts a scene x GSL steppers x tolerances, each run timed and its
  * tumbling times and final z_mid compared against tight-tolerance references.
  *
- * Scenes (the embedded defaults of physics.md section 10 otherwise, always
+ * Scenes (the embedded defaults of doc/model.md section 10 otherwise, always
  * without run.max_flips, so that every run integrates the same time span):
  *   default    N = 20, A = 0.5, k = 10, l0 = 1.05, h = 50, z0 = 15, vm = 1,
  *              t_end = 6500 (rpy-wall2 flips at 965, 3419, 5917; rpy at 901,

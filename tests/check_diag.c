@@ -1,8 +1,8 @@
-/* check_diag.c -- per-fiber diagnostics (fib_diag.h, physics.md section 6).
+/* check_diag.c -- per-fiber diagnostics (fib_diag.h, doc/model.md section 6).
  *
  * Oracles: hand-made bead configurations whose observables are known by
  * construction (bond vectors chosen with exact lengths, e.g. (0.6, 0, 0.8)),
- * the closed-form flows of physics.md section 2 for the lag, and exact line
+ * the closed-form flows of doc/model.md section 2 for the lag, and exact line
  * data for the slope.  Scenes are built by hand (fib_scene is plain data), so
  * the test does not depend on the scene module.
  */
@@ -217,7 +217,7 @@ START_TEST(test_slope) {
 }
 END_TEST
 
-/* Names are the HDF5 observable names of physics.md section 7, in order. */
+/* Names are the HDF5 observable names of doc/model.md section 7, in order. */
 START_TEST(test_names) {
   static const char *const names[] = {"z_mid", "x_mid", "x_M",     "z_M",    "dx",      "dz",
                                       "lag",   "lag_path", "length", "min_gap", "min_wall"};

@@ -1,12 +1,12 @@
 /* check_extremes.c -- stability at the extremes (issue 4): the embedded default
- * scene (physics.md 10 defaults + run.max_flips = 3; rung auto -> rpy-wall2,
+ * scene (doc/model.md 10 defaults + run.max_flips = 3; rung auto -> rpy-wall2,
  * stepper msbdf, rtol 1e-7, atol 1e-9, frozen Jacobian) with ONE factor pushed
  * to an extreme, and the outcome each one must have, written next to it in the
  * table `cases` below.  An outcome is one of
  *   COMPLETE  the run ends normally (t-end or max-flips, as the row says) with
  *             finite frames, every bead centre strictly inside (0, h) (no wall
  *             crossing), length/L0 within the row's band at every frame
- *             (length = sum l_i + 1, L0 = (N - 1) l0 + 1, physics.md 6), min_gap
+ *             (length = sum l_i + 1, L0 = (N - 1) l0 + 1, doc/model.md 6), min_gap
  *             above the row's floor, and the row's number of flips;
  *   STOP      the run ends early with the named status (fib_end_word), frames
  *             finite and centres within [0, h] up to the stop;

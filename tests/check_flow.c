@@ -1,6 +1,6 @@
 /* check_flow.c -- ambient flows (fib_flow.h).
  *
- * Oracles: the closed forms of physics.md section 2 at sample points, and, for
+ * Oracles: the closed forms of doc/model.md section 2 at sample points, and, for
  * every registered flow, central finite differences of the velocity itself for
  * the gradient, the Laplacian and the vorticity (independent of the analytic
  * derivatives the flow types return).
@@ -37,7 +37,7 @@ static double vx_at(const fib_flow *f, double x, double y, double z) {
   return v[0];
 }
 
-/* Velocities against the formulas of physics.md section 2. */
+/* Velocities against the formulas of doc/model.md section 2. */
 START_TEST(test_velocity_formulas) {
   fib_flow none = make_flow(&fib_flow_none), sh = make_flow(&fib_flow_shear),
            po = make_flow(&fib_flow_poiseuille);
@@ -75,7 +75,7 @@ START_TEST(test_poiseuille_profile) {
 END_TEST
 
 /* Poiseuille rate of strain E0_xz = E0_zx = 2 v_m (h - 2z)/h^2, vorticity
- * omega0 = 4 v_m (h - 2z)/h^2 y^, Laplacian -8 v_m/h^2 x^ (physics.md sec. 2). */
+ * omega0 = 4 v_m (h - 2z)/h^2 y^, Laplacian -8 v_m/h^2 x^ (doc/model.md sec. 2). */
 START_TEST(test_poiseuille_derivatives) {
   fib_flow po = make_flow(&fib_flow_poiseuille);
   const double zs[] = {0.0, 0.5, 7.0, 25.0, 40.0, 50.0};

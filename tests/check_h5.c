@@ -1,8 +1,8 @@
-/* check_h5.c -- the HDF5 writer (fib_h5.h) against the physics.md section 7 table.
+/* check_h5.c -- the HDF5 writer (fib_h5.h) against the doc/model.md section 7 table.
  *
  * Files are written through the public API and read back with the plain HDF5
  * C API, so the checks are independent of the writer's helpers.  The expected
- * observable names are spelled out from physics.md, not taken from
+ * observable names are spelled out from doc/model.md, not taken from
  * fib_diag.h, so a drift between the header and the contract fails here.
  */
 #include <errno.h>
@@ -24,7 +24,7 @@
 #include "fib_version.h"
 #include "fibtest.h"
 
-/* physics.md section 7, in order; min_wall only with walls. */
+/* doc/model.md section 7, in order; min_wall only with walls. */
 static const char *const contract_obs[] = {"z_mid", "x_mid", "x_M",    "z_M",
                                            "dx",    "dz",    "lag",    "lag_path",
                                            "length", "min_gap", "min_wall"};

@@ -3,7 +3,7 @@
  * (lib/lub_functions.c, data lib/lub_tables.c), the far-field FT grand mobility
  * with rotations (lib/lub_farfield.c) and the rung itself.  Each test names its
  * oracle.  Units: a = 0.5, eta = 1/pi, so 6 pi eta a = 3, 4 pi eta a^2 = 1,
- * 8 pi eta a^3 = 1 (physics.md 1). */
+ * 8 pi eta a^3 = 1 (doc/model.md 1). */
 #include <lapacke.h>
 #include <string.h>
 #include "fibtest.h"
@@ -72,7 +72,7 @@ static double min_eigenvalue(const double *A, size_t d) {
 /* ---- independent series (oracles for the tabulated functions) ---- */
 
 /* X11A +- X12A: Stimson & Jeffery (1926) spheres moving together and Brenner's
- * (1961) free-surface problem = spheres approaching (hydro-reference 5.2). */
+ * (1961) free-surface problem = spheres approaching (doc/hydrodynamics.md 5.2). */
 static void bispherical_xa(double s, double *x11, double *x12) {
   double al = acosh(s / 2.0), sj = 0.0, fs = 0.0, sa = sinh(al), s2a = sinh(2.0 * al);
   int N = (int)(40.0 / al) + 20;
@@ -102,7 +102,7 @@ static void jeffery_xc(double s, double *x11, double *x12) {
   *x12 = 0.5 * s3 * (alt - co);
 }
 
-/* Brenner (1961) perpendicular drag factor at centre height h/a (hydro-reference
+/* Brenner (1961) perpendicular drag factor at centre height h/a (doc/hydrodynamics.md
  * 4.1), the bracket written as (num - den)/den without cancellation. */
 static double brenner_perp(double h) {
   double al = acosh(h), sa = sinh(al), sum = 0.0;
@@ -118,7 +118,7 @@ static double brenner_perp(double h) {
 
 /* ---- the functions ---- */
 
-/* hydro-reference 5.3, resistance functions (X11A X12A Y11A Y12A Y11B Y12B X11C X12C
+/* doc/hydrodynamics.md 5.3, resistance functions (X11A X12A Y11A Y12A Y11B Y12B X11C X12C
  * Y11C Y12C), and mobility functions (x11a ... y12c) of equal spheres; their
  * uncertainty is <= 2e-5 at s <= 2.01 for the y and c functions, <= 1e-7 otherwise. */
 static const double S_TAB[] = {2.001, 2.01, 2.1, 2.5, 3, 4, 6, 10};
@@ -146,7 +146,7 @@ static const double MOB_TAB[N_TAB][10] = {
 static const char *const FN[10] = {"x11a/A", "x12a/A", "y11a/A", "y12a/A", "y11b/B", "y12b/B",
                                    "x11c/C", "x12c/C", "y11c/C", "y12c/C"};
 
-/* Oracle: the table of hydro-reference 5.3 (cross-validated there by bispherical
+/* Oracle: the table of doc/hydrodynamics.md 5.3 (cross-validated there by bispherical
  * series and Wilson's independent code): resistance functions within the table's
  * uncertainty plus the series truncation, 2e-5 at s <= 2.01, 1e-6 beyond. */
 START_TEST(test_pair_functions_table) {
@@ -157,7 +157,7 @@ START_TEST(test_pair_functions_table) {
     for (int f = 0; f < 10; f++)
       ck_assert_msg(fabs(X[f] - RES_TAB[k][f]) <= tol, "s=%g X%s = %.8f, table %.8f", S_TAB[k], FN[f],
                     X[f], RES_TAB[k][f]);
-    /* and the FT two-body inversion (hydro-reference 5.1) gives the mobility table */
+    /* and the FT two-body inversion (doc/hydrodynamics.md 5.1) gives the mobility table */
     ck_assert_int_eq(fib_lub_pair_invert(X, x, 0), FIB_SUCCESS);
     for (int f = 0; f < 10; f++)
       ck_assert_msg(fabs(x[f] - MOB_TAB[k][f]) <= tol, "s=%g x%s = %.8f, table %.8f", S_TAB[k], FN[f],
@@ -184,7 +184,7 @@ START_TEST(test_pair_functions_exact_series) {
 }
 END_TEST
 
-/* Oracle: the near-contact forms of hydro-reference 5.4 (Jeffrey & Onishi 1984;
+/* Oracle: the near-contact forms of doc/hydrodynamics.md 5.4 (Jeffrey & Onishi 1984;
  * constants re-derived there): squeeze ~ 1/(4 xi) per function, i.e.
  * X11A - X12A ~ 1/(2 xi), shear and rotation ~ ln(1/xi); checked with the
  * constants at xi = 1e-5 ... 1e-3, where the dropped O(xi) terms are < 1e-3. */
@@ -486,7 +486,7 @@ START_TEST(test_strain_batchelor_green) {
 }
 END_TEST
 
-/* Oracle: hydro-reference 1, "RPY expressed as JO-type mobility functions", and
+/* Oracle: doc/hydrodynamics.md 1, "RPY expressed as JO-type mobility functions", and
  * the continuity of the overlap branches at s = 2; the inversion is an involution. */
 START_TEST(test_pair_rpy_functions) {
   const double s[] = {0.5, 1.0, 1.9999999999, 2.0, 2.5, 4.0, 20.0};
@@ -512,7 +512,7 @@ START_TEST(test_pair_rpy_functions) {
 }
 END_TEST
 
-/* Oracle: hydro-reference 4.3 (exact columns: torque-free mu_par, Brenner's
+/* Oracle: doc/hydrodynamics.md 4.3 (exact columns: torque-free mu_par, Brenner's
  * mu_perp, Omega_y/F_x, mu^rr_par, mu^rr_perp), Brenner's series evaluated here,
  * O'Neill's printed F*, G* and the corrected G_r of 4.2, and the 4.4 constants. */
 START_TEST(test_wall_functions) {
@@ -547,7 +547,7 @@ START_TEST(test_wall_functions) {
     ck_assert_double_eq_tol(W[FIB_LUB_W_GSTAR], G[k], 5e-6);
     ck_assert_double_eq_tol(W[FIB_LUB_W_GROT], Gr[k], 5e-6);
   }
-  /* hydro-reference 4.4 at eps = 1e-5 and the Jeffery rotation at contact, zeta(3) */
+  /* doc/hydrodynamics.md 4.4 at eps = 1e-5 and the Jeffery rotation at contact, zeta(3) */
   double W[FIB_LUB_WALL_N], eps = 1e-5, L = log(1.0 / eps);
   fib_lub_wall_exact(eps, W);
   ck_assert_double_eq_tol(W[FIB_LUB_W_PERP] - 1.0 / eps - 0.2 * L, 0.9713, 2e-4);
@@ -610,7 +610,7 @@ static void rpy_uf_of_target(const double x[3], const void *c, double M[9]) {
 }
 
 /* Oracle: the rotation blocks are curls of the translational ones (Omega = (1/2)
- * curl u; Swan & Brady 2007 Eqs. 8-17, hydro-reference 2.2):
+ * curl u; Swan & Brady 2007 Eqs. 8-17, doc/hydrodynamics.md 2.2):
  *   dM^OF_ij = (1/2) curl_{x_i} dM^UF_ij,  dM^OT_ij = (1/2) curl_{x_j} dM^OF_ij (force index),
  * the Faxen Laplacians dropping out because Stokes vorticity is harmonic; dM^UF is
  * the sympy-derived kernel of lib/wall_kernels_gen.c.  The same for the free RPY
@@ -656,7 +656,7 @@ START_TEST(test_rotation_kernels_are_curls) {
 END_TEST
 
 /* Oracle: reciprocity (Lorentz) -- the far-field grand mobility is symmetric, and
- * it is positive definite (hydro-reference 2.4: 20 000 random configurations in the
+ * it is positive definite (doc/hydrodynamics.md 2.4: 20 000 random configurations in the
  * note stayed SPD); its UU block is the far-field rung's own matrix, bit for bit. */
 START_TEST(test_far_grand_symmetric_pd) {
   static double r[3 * NMAX], xt[3 * NMAX], xm[3 * NMAX], b[NMAX], Muu[9 * NMAX * NMAX], G[GMAX * GMAX];
@@ -696,7 +696,7 @@ START_TEST(test_far_grand_symmetric_pd) {
 }
 END_TEST
 
-/* Oracle: hydro-reference 2.3 self terms and table 4.3's RPY-Blake columns:
+/* Oracle: doc/hydrodynamics.md 2.3 self terms and table 4.3's RPY-Blake columns:
  * (3/32)(a/h)^4 rolling coupling, 1 - (5/16)(a/h)^3 and 1 - (1/8)(a/h)^3 rotations,
  * mirrored for the top wall (Omega-F coupling changes sign, det P = -1). */
 START_TEST(test_far_wall_self) {
@@ -725,7 +725,7 @@ END_TEST
 /* ---- the rung: two spheres ---- */
 
 /* JO mobility functions of beads 1 (at 0) and 2 (at s a x^) from the rung's grand
- * mobility (hydro-reference 5.1: y11b = -4 pi eta a^2 dOmega_1z/dF_1y, ...). */
+ * mobility (doc/hydrodynamics.md 5.1: y11b = -4 pi eta a^2 dOmega_1z/dF_1y, ...). */
 static void rung_mobility_functions(fib_mobility *m, double s, double x[10], double Me[36]) {
   double r[6] = {0.2, -0.1, 20.0, 0.2 + s * a, -0.1, 20.0}, G[144];
   grand_mobility(m, r, G);
@@ -753,7 +753,7 @@ static void rung_mobility_functions(fib_mobility *m, double s, double x[10], dou
 #undef GM
 }
 
-/* Oracle: hydro-reference 5.3 mobility table.  With the pair cutoff beyond 10a the
+/* Oracle: doc/hydrodynamics.md 5.3 mobility table.  With the pair cutoff beyond 10a the
  * rung's two-sphere mobility functions -- all ten, from its grand resistance, and
  * x11a ... y12a also from the torque-free mobility it applies -- are the exact ones
  * within 0.5 % or 1e-5 (the issue's tolerance); in fact within the table's own
@@ -807,7 +807,7 @@ START_TEST(test_two_spheres_default_cutoff) {
 }
 END_TEST
 
-/* Oracle: lubrication theory (Reynolds; hydro-reference 5.4) through the rung.
+/* Oracle: lubrication theory (Reynolds; doc/hydrodynamics.md 5.4) through the rung.
  * Squeeze: the pair's relative axial resistance 6 pi eta a (X11A - X12A) ~
  * 3 pi eta a/xi, so the torque-free relative mobility x11a - x12a ~ 2 xi -> 0;
  * shear: Y11A - Y12A ~ (1/3) ln(1/xi).  A pair translating together feels no
@@ -853,7 +853,7 @@ static void one_bead(fib_mobility *m, double z, int top, double *par, double *pe
   *omf = G[gidx(1, 0, 1, 1) + gidx(1, 0, 0, 0) * 6] * 6.0 * a * a; /* Omega_y/F_x 6 pi eta a^2 */
 }
 
-/* Oracle: hydro-reference 4.3 (exact columns), the lubrication forms of 4.4 at
+/* Oracle: doc/hydrodynamics.md 4.3 (exact columns), the lubrication forms of 4.4 at
  * eps = 1e-3 (mu_par 0.220547 quoted exact; Brenner's series here for mu_perp),
  * Faxen's series at h = 4a (its error is < 0.03 % there): the rung's one-bead
  * mobilities are within 1 % from gap 1e-3 a to the wall cutoff and beyond; the
@@ -892,7 +892,7 @@ START_TEST(test_one_wall_exact) {
 END_TEST
 
 /* Oracle: the sphere-wall squeeze, F = 6 pi eta a U/eps at leading order
- * (Cox & Brenner 1967; hydro-reference 4.4): mu_perp eps -> 1, and the parallel
+ * (Cox & Brenner 1967; doc/hydrodynamics.md 4.4): mu_perp eps -> 1, and the parallel
  * mobility falls only logarithmically, 2(L + 0.9275)/(L^2 + 3.155 L + 1.522). */
 START_TEST(test_one_wall_lubrication_limits) {
   fib_mobility *m = lub(1, 1, 50.0, NULL);
@@ -918,7 +918,7 @@ static void chain(size_t n, double sp, double z0, unsigned long long *seed, doub
   }
 }
 
-/* Oracle: physics.md 3 and lub_rung.h -- with every pair beyond the pair cutoff
+/* Oracle: doc/model.md 3 and lub_rung.h -- with every pair beyond the pair cutoff
  * and every bead beyond the wall cutoff, lub IS its far-field rung (rpy,
  * rpy-wall1, rpy-wall2): matrix, velocities and ambient terms bit for bit. */
 START_TEST(test_equals_far_field_beyond_cutoffs) {
@@ -942,7 +942,7 @@ START_TEST(test_equals_far_field_beyond_cutoffs) {
 }
 END_TEST
 
-/* Oracle: physics.md 9 -- as the walls recede lub approaches its unbounded
+/* Oracle: doc/model.md 9 -- as the walls recede lub approaches its unbounded
  * version, the difference falling like a/z (the leading wall reflection), for a
  * chain with close pairs (bond gap 0.1a). */
 START_TEST(test_walls_far_away) {
@@ -1043,7 +1043,7 @@ static void close_config(unsigned long long *seed, size_t n, long walls, double 
   }
 }
 
-/* Oracle: reciprocity and positive dissipation (hydro-reference 5.5: every term of
+/* Oracle: reciprocity and positive dissipation (doc/hydrodynamics.md 5.5: every term of
  * R is a resistance, symmetric and the corrections are exact-minus-far of
  * positive definite two-body problems) -- on random configurations with close pairs
  * and close walls, for walls 0, 1, 2: R symmetric and positive definite; the
@@ -1180,7 +1180,7 @@ static const fib_flow_type strain_flow = {"strain", "pure strain", strain_eval};
 /* Oracle: two force-free spheres in a pure strain approach along their line of
  * centres at (1 - A) E:dd r with A -> 1 at contact, 1 - A = O(xi) (Batchelor & Green,
  * J. Fluid Mech. 56, 375, 1972): the gap's lubrication stops the flow from pressing
- * them together.  The far field alone keeps 1 - A(2a) = 5/8 (hydro-reference 6:
+ * them together.  The far field alone keeps 1 - A(2a) = 5/8 (doc/hydrodynamics.md 6:
  * A = 5(a/r)^3 - 8(a/r)^5); lub gives Batchelor & Green's 1 - A ~ 4.077 xi
  * (tests/check_lub_flow.c holds it to that).  Beyond the cutoff its ambient term is
  * the far field's. */
@@ -1194,7 +1194,7 @@ START_TEST(test_pair_in_strain) {
     ck_assert_int_eq(fib_mobility_ambient(f, r, Uf), FIB_SUCCESS);
     double ref = -0.8 * s * a; /* the ambient's own relative velocity E:dd r */
     double oma = (U[5] - U[2]) / ref, oma_far = (Uf[5] - Uf[2]) / ref;
-    double A2 = 5.0 / (s * s * s) - 8.0 / pow(s, 5); /* hydro-reference 6, RPY level */
+    double A2 = 5.0 / (s * s * s) - 8.0 / pow(s, 5); /* doc/hydrodynamics.md 6, RPY level */
     ck_assert_double_eq_tol(oma_far, 1.0 - A2, 1e-12);
     ck_assert_double_le(oma, 5.0 * xi);
     ck_assert_double_ge(oma, 2.0 * xi);
@@ -1210,7 +1210,7 @@ END_TEST
 
 /* Oracle: a neutrally buoyant sphere in shear gdot z next to a wall (Goldman, Cox &
  * Brenner, Chem. Eng. Sci. 22, 653, 1967, part II, eq. 4.11, the near-contact
- * asymptote; not in hydro-reference): U/(gdot h) = 0.7431/(0.6376 - 0.2 ln eps),
+ * asymptote; not in doc/hydrodynamics.md): U/(gdot h) = 0.7431/(0.6376 - 0.2 ln eps),
  * h = (1 + eps) a the centre height, so the free bead slows down logarithmically
  * instead of lagging by (5/16)(a/z)^3 only (the far field: U/(gdot a) -> 5/6 at
  * contact), and the force that holds a bead fixed at the wall stays finite,
@@ -1286,7 +1286,7 @@ START_TEST(test_bead_order) {
 }
 END_TEST
 
-/* Oracle: lub_rung.h (valid cutoffs) and physics.md 3 (lub accepts what its
+/* Oracle: lub_rung.h (valid cutoffs) and doc/model.md 3 (lub accepts what its
  * far-field rung accepts, with a one-line reason naming both). */
 START_TEST(test_setter_and_accepts) {
   fib_mobility *m = lub(2, 0, 50.0, NULL), *f = far_rung(2, 0, 50.0, NULL);
@@ -1369,7 +1369,7 @@ START_TEST(test_configure_from_scene) {
 }
 END_TEST
 
-/* Oracle: physics.md 9 (fiber symmetries) on lub -- the seed's default scene (N = 20,
+/* Oracle: doc/model.md 9 (fiber symmetries) on lub -- the seed's default scene (N = 20,
  * z0 = 15, rpy-wall2 far field) runs through its 3 flips and ends as max-flips,
  * with finite tumbling times. */
 START_TEST(test_default_scene_three_flips) {

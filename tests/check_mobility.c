@@ -4,19 +4,19 @@
  * and skips what a rung's caps exclude.  Oracles, test by test:
  *   - symmetry M_ij = M_ji^T and positive definiteness (Cholesky, LAPACK dpotrf,
  *     and the smallest eigenvalue, dsyev): the mobility is the Gram matrix of a
- *     dissipative Stokes problem (hydro-reference.md section 1; physics.md 9);
+ *     dissipative Stokes problem (doc/hydrodynamics.md section 1; doc/model.md 9);
  *   - linearity of apply, dense = matrix-free, own assembly = generic assembly:
  *     the header's definitions (fib_mobility.h);
- *   - one isolated bead: mu0 = 1/(6 pi eta a) = 1/3 (Stokes 1851; physics.md 1);
+ *   - one isolated bead: mu0 = 1/(6 pi eta a) = 1/3 (Stokes 1851; doc/model.md 1);
  *   - pair rungs in unbounded fluid: the Oseen tensor (1/(8 pi eta r))(I + r^r^)
  *     with the RPY correction (2a^2/(3r^2))(I - 3r^r^) (Rotne & Prager 1969),
- *     continuity at r = 2a; the rpy rung against hydro-reference.md section 1
+ *     continuity at r = 2a; the rpy rung against doc/hydrodynamics.md section 1
  *     written out here, and its positive semi-definiteness for every
  *     configuration (Fourier/Gram form, ibid.);
  *   - ambient terms: Faxen's first law in plane Poiseuille flow,
  *     U = v0 + (a^2/6) lap v0 = 4 vm z(h - z)/h^2 - (4/3) vm a^2/h^2 in x
- *     (Faxen 1922; physics.md section 2, hydro-reference.md section 6).
- * Units: a = 0.5, eta = 1/pi, mu0 = 1/3 (physics.md section 1).
+ *     (Faxen 1922; doc/model.md section 2, doc/hydrodynamics.md section 6).
+ * Units: a = 0.5, eta = 1/pi, mu0 = 1/3 (doc/model.md section 1).
  */
 #include <float.h>
 #include <gsl/gsl_math.h>
@@ -44,7 +44,7 @@ static size_t n_rungs(void) {
 }
 
 /* The walls a rung's instance is built with: the ones it models (a wall rung
- * refuses a scene without them, physics.md section 3), else none. */
+ * refuses a scene without them, doc/model.md section 3), else none. */
 static long rung_walls(const fib_mobility_type *T) {
   if (T->caps & FIB_MOB_WALL2) return 2;
   if (T->caps & FIB_MOB_WALL1) return 1;
@@ -172,7 +172,7 @@ START_TEST(test_symmetric) {
 }
 END_TEST
 
-/* Oracle: positive dissipation F.M.F > 0 (hydro-reference.md section 1):
+/* Oracle: positive dissipation F.M.F > 0 (doc/hydrodynamics.md section 1):
  * Cholesky succeeds and the smallest eigenvalue is positive. */
 START_TEST(test_positive_definite) {
   static double r[3 * NMAX], M[DMAX * DMAX], C[DMAX * DMAX];
@@ -304,9 +304,9 @@ START_TEST(test_velocity_is_apply_plus_ambient) {
 END_TEST
 
 /* Oracle: Faxen's first law for one free bead in plane Poiseuille flow,
- * U = 4 vm z (h - z)/h^2 - (4/3) vm a^2/h^2 in x, 0 in y and z (physics.md
- * section 2; hydro-reference.md section 6), to rounding.  Rungs that model a
- * wall's stresslet image add the wall lag of physics.md section 4: skipped. */
+ * U = 4 vm z (h - z)/h^2 - (4/3) vm a^2/h^2 in x, 0 in y and z (doc/model.md
+ * section 2; doc/hydrodynamics.md section 6), to rounding.  Rungs that model a
+ * wall's stresslet image add the wall lag of doc/model.md section 4: skipped. */
 START_TEST(test_ambient_poiseuille_single_bead) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
   if (models_walls(T) && (T->caps & FIB_MOB_STRESSLET)) return;
@@ -327,7 +327,7 @@ START_TEST(test_ambient_poiseuille_single_bead) {
     }
     fib_mobility_free(m);
   }
-  /* the seed's number: the Faxen shift at the midplane is -1.333e-4 (physics.md 2) */
+  /* the seed's number: the Faxen shift at the midplane is -1.333e-4 (doc/model.md 2) */
   fib_flow fl = poiseuille(1.0);
   fib_mobility *m = make(T, 1, &fl);
   double r[3] = {0.0, 0.0, 25.0}, U[3];
@@ -365,7 +365,7 @@ START_TEST(test_ambient_none_zero) {
 }
 END_TEST
 
-/* Oracle: physics.md section 3 -- a rung accepts the scenes of the walls it
+/* Oracle: doc/model.md section 3 -- a rung accepts the scenes of the walls it
  * models, and every rung has a name, description and reference (libxc). */
 START_TEST(test_type_table) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
@@ -455,7 +455,7 @@ static double frob(const double *A, int k) {
  * (1/(8 pi eta r))(2a^2/(3r^2))(I - 3r^r^); both tensors have Frobenius norm
  * sqrt 6, so the relative Frobenius error times r^2/a^2 is 2/3 + O(a^2/r^2)
  * for any unbounded rung whose far field is exact to O(r^-3) (Rotne & Prager
- * 1969; the exact two-sphere x12a, y12a agree to O(r^-7): hydro-reference 5). */
+ * 1969; the exact two-sphere x12a, y12a agree to O(r^-7): doc/hydrodynamics.md 5). */
 START_TEST(test_oseen_far_field) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
   if (!(T->caps & FIB_MOB_PAIR) || models_walls(T)) return;
@@ -486,7 +486,7 @@ START_TEST(test_oseen_far_field) {
 END_TEST
 
 /* Oracle: the pair block is continuous where the overlap branch takes over
- * (hydro-reference.md section 1: "all three blocks are continuous at r = 2a").
+ * (doc/hydrodynamics.md section 1: "all three blocks are continuous at r = 2a").
  * A step of 2e-10 relative moves a smooth block by ~1e-10 relative. */
 START_TEST(test_pair_continuous_at_contact) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
@@ -507,7 +507,7 @@ END_TEST
 
 /* ---- the rpy rung against its closed form ---- */
 
-/* hydro-reference.md section 1, written out independently of rpy_kernels.h:
+/* doc/hydrodynamics.md section 1, written out independently of rpy_kernels.h:
  *   r >= 2a: (1/(8 pi eta r)) [(1 + 2a^2/(3r^2)) I + (1 - 2a^2/r^2) r^r^]
  *   r <  2a: (1/(6 pi eta a)) [(1 - 9r/(32a)) I + (3r/(32a)) r^r^]. */
 static void rpy_closed_form(double r, const double e[3], double B[9]) {
@@ -524,7 +524,7 @@ static void rpy_closed_form(double r, const double e[3], double B[9]) {
     for (int q = 0; q < 3; q++) B[3 * p + q] = cI * (p == q) + cR * e[p] * e[q];
 }
 
-/* Oracle: hydro-reference.md section 1 (RPY; overlap branch of Wajnryb et al.
+/* Oracle: doc/hydrodynamics.md section 1 (RPY; overlap branch of Wajnryb et al.
  * 2013) at the distances its Fourier-integral check used, r/a = 0.3 ... 5. */
 START_TEST(test_rpy_closed_form) {
   const fib_mobility_type *T = fib_mobility_lookup("rpy");
@@ -552,7 +552,7 @@ START_TEST(test_rpy_closed_form) {
 END_TEST
 
 /* Oracle: the RPY matrix is a Gram matrix (the Stokeslet averaged over both
- * sphere surfaces, hydro-reference.md section 1), hence positive semi-definite
+ * sphere surfaces, doc/hydrodynamics.md section 1), hence positive semi-definite
  * for every configuration, overlapping or not.  Tolerance: rounding of an
  * eigenvalue computation, 1e-13 of the largest eigenvalue. */
 START_TEST(test_rpy_psd_overlapping) {
@@ -591,7 +591,7 @@ START_TEST(test_lookup) {
   ck_assert(fib_mobility_lookup("") == NULL);
   ck_assert(fib_mobility_lookup("RPY") == NULL);
   ck_assert(fib_mobility_lookup(NULL) == NULL);
-  /* the contract names of physics.md section 3 that are registered today */
+  /* the contract names of doc/model.md section 3 that are registered today */
   ck_assert(fib_mobility_lookup("free") != NULL);
   ck_assert(fib_mobility_lookup("rpy") != NULL);
 }
@@ -603,7 +603,7 @@ static int registered(const fib_mobility_type *T) {
   return 0;
 }
 
-/* Oracle: physics.md sections 3 and 10 -- auto picks a registered far-field rung
+/* Oracle: doc/model.md sections 3 and 10 -- auto picks a registered far-field rung
  * that accepts the scene and models its walls when such a rung is registered;
  * with no wall rung registered, that is rpy. */
 START_TEST(test_auto) {

@@ -44,7 +44,7 @@ static fib_run *run_scene(const fib_scene *s, watch *w) {
 
 /* Oracle: on the centreline of plane Poiseuille flow the strain vanishes and a
  * straight fiber along x feels no force, so every bead moves with
- * v0(h/2) + Faxen = v_m (1 - (4/3) a^2/h^2) (physics.md 2, 9): the fiber only
+ * v0(h/2) + Faxen = v_m (1 - (4/3) a^2/h^2) (doc/model.md 2, 9): the fiber only
  * translates, at exactly that speed, for every rung that models this channel
  * (the two walls' images cancel on the midplane by mirror symmetry). */
 START_TEST(test_centreline_translates) {
@@ -69,7 +69,7 @@ START_TEST(test_centreline_translates) {
 }
 END_TEST
 
-/* Oracle (physics.md 3): force-only models keep the straight aligned fiber at
+/* Oracle (doc/model.md 3): force-only models keep the straight aligned fiber at
  * a fixed point (free: dz stays exactly 0), while the bead-stresslet coupling
  * of rpy rotates it out of alignment by itself, in Jeffery's sense for the
  * local shear (positive shear below the centreline: the leading end goes
@@ -90,7 +90,7 @@ START_TEST(test_rpy_starts_to_rotate) {
 }
 END_TEST
 
-/* Oracle (physics.md 9): a stiff, fore-aft symmetric fiber in unbounded
+/* Oracle (doc/model.md 9): a stiff, fore-aft symmetric fiber in unbounded
  * simple shear tumbles periodically (reversibility of Stokes flow under
  * x -> -x), so successive tumbling times agree and it does not migrate in z. */
 START_TEST(test_stiff_fiber_tumbles_periodically) {
@@ -160,7 +160,7 @@ static fib_run *run_series(const char *const *kv, series *S) {
   return run;
 }
 
-/* Oracles (physics.md 9) on the seed's fiber between the walls (rpy-wall2,
+/* Oracles (doc/model.md 9) on the seed's fiber between the walls (rpy-wall2,
  * the default scene's rung), rtol 1e-11 over 3 flips (the model is mirror
  * symmetric to 1e-12, check_wall_rungs; the runs differ by 6e-7 in z_mid at
  * rtol 1e-11 and 7.5e-7 at 1e-10, rounding amplified while the fiber buckles):
@@ -220,7 +220,7 @@ START_TEST(test_wall2_mirror_planar_runs) {
 }
 END_TEST
 
-/* Oracle (physics.md 9): a rigid fore-aft symmetric fiber tumbles periodically
+/* Oracle (doc/model.md 9): a rigid fore-aft symmetric fiber tumbles periodically
  * without net migration (reversibility of Stokes flow), so for a nearly rigid
  * fiber between the walls the tumbling times agree and the net migration per
  * tumbling time, a flexibility effect, falls like 1/A as A and k grow

@@ -1,4 +1,4 @@
-/* check_rpy.c -- the bead-stresslet coupling of the rpy rung (physics.md section 4).
+/* check_rpy.c -- the bead-stresslet coupling of the rpy rung (doc/model.md section 4).
  *
  * Oracle, built here independently of lib/rpy_kernels.h: the exact disturbance
  * of a rigid, force- and torque-free sphere of radius a in the pure strain E,
@@ -13,8 +13,8 @@
  *     average exactly because u' is biharmonic outside the source sphere
  *     (mean-value expansion u + a^2/6 lap u + a^4/120 lap^2 u + ...).
  * The overlap branch r < 2a (Wajnryb, Mizerski, Zuk & Szymczak 2013) is held to
- * the closed form quoted in physics.md section 4, its continuity at r = 2a and
- * its limit r -> 0.  Units: a = 0.5, eta = 1/pi (physics.md section 1).
+ * the closed form quoted in doc/model.md section 4, its continuity at r = 2a and
+ * its limit r -> 0.  Units: a = 0.5, eta = 1/pi (doc/model.md section 1).
  */
 #include <gsl/gsl_integration.h>
 #include <gsl/gsl_math.h>
@@ -178,7 +178,7 @@ START_TEST(test_disturbance_no_slip) {
     /* to rounding: the terms cancelling here are ~2.5 a |E| */
     for (int p = 0; p < 3; p++) ck_assert(fabs(u[p] + Ex[p]) <= 1e-14 * a * sqrt(En));
     /* far away u' is the Batchelor-sign stresslet -(3/(8 pi eta)) x (x.S.x)/r^5
-     * of S = (20/3) pi eta a^3 E (hydro-reference.md section 6), up to the
+     * of S = (20/3) pi eta a^3 E (doc/hydrodynamics.md section 6), up to the
      * quadrupole, bounded by (7/2) a^5 |E|/r^4 = 1.4 (a/r)^2 of (5/2) a^3 |E|/r^2 */
     const double eta = 1.0 / M_PI, R = 1e4 * a;
     for (int p = 0; p < 3; p++) x[p] = R * e[p];
@@ -248,7 +248,7 @@ START_TEST(test_kernel_vs_faxen) {
 END_TEST
 
 /* Oracle: leaving out the Faxen average (the receiving bead sees u' itself)
- * is a different model, wrong by ~25 % at r = 2a (physics.md section 4): the
+ * is a different model, wrong by ~25 % at r = 2a (doc/model.md section 4): the
  * test above would catch it.  Shown here so the check is known to be able to fail. */
 START_TEST(test_kernel_not_bare_disturbance) {
   unsigned long long seed = 14;
@@ -302,7 +302,7 @@ START_TEST(test_rung_shear_pair) {
 END_TEST
 
 /* Oracle: the same in plane Poiseuille flow, where E0 differs between the two
- * beads (E0_xz = 2 vm (h - 2z)/h^2, physics.md section 2): bead i responds to
+ * beads (E0_xz = 2 vm (h - 2z)/h^2, doc/model.md section 2): bead i responds to
  * E0(r_j) of the bead whose stresslet it feels, not to its own, and v0 + Faxen
  * is 4 vm z(h - z)/h^2 - (4/3) vm a^2/h^2. */
 START_TEST(test_rung_poiseuille_pair) {
@@ -344,7 +344,7 @@ END_TEST
 
 /* ---- the overlap branch r < 2a ---- */
 
-/* Oracle: physics.md section 4 -- both branches give alpha = -a/6,
+/* Oracle: doc/model.md section 4 -- both branches give alpha = -a/6,
  * beta = -5a/24 at r = 2a, and the scalars are continuous across it. */
 START_TEST(test_branches_meet_at_contact) {
   const double a = A_BEAD, c = 2.0 * a;
@@ -362,7 +362,7 @@ START_TEST(test_branches_meet_at_contact) {
 }
 END_TEST
 
-/* Oracle: the closed form r < 2a of physics.md section 4,
+/* Oracle: the closed form r < 2a of doc/model.md section 4,
  * alpha = (5r^2 - 12ar)/(24a), beta = -5r^2/(96a), and its vanishing as r -> 0
  * (linearly: alpha ~ -r/2): coincident beads exert no stresslet on each other. */
 START_TEST(test_overlap_branch) {
@@ -427,7 +427,7 @@ END_TEST
 
 /* ---- sign and physics ---- */
 
-/* Oracle: physics.md section 4 / hydro-reference.md section 6 -- two beads
+/* Oracle: doc/model.md section 4 / doc/hydrodynamics.md section 6 -- two beads
  * along x at r = 2.1a in shear gamma > 0: E0.x^ = E_xz z^ and x^.E0.x^ = 0, so
  * dU = alpha E_xz z^ with alpha = -8a^5/(3r^4): the bead at larger x moves down
  * by 0.137 a E_xz, its partner up.  That is the sense of the vorticity
@@ -456,7 +456,7 @@ START_TEST(test_sign_shear_pair) {
 }
 END_TEST
 
-/* Oracle: physics.md section 3 -- a straight fiber aligned with Poiseuille flow
+/* Oracle: doc/model.md section 3 -- a straight fiber aligned with Poiseuille flow
  * (zero elastic forces) is a fixed point of every force-only model: under free
  * all z-velocities are exactly 0.  Under rpy the stresslet coupling gives its
  * ends opposite z-velocities (mirror symmetry x -> -x of the fiber), the end at

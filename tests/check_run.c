@@ -41,7 +41,7 @@ static int run_rhs(double t, const double *y, double *f, void *ctx) {
 
 /* Oracle: a free-draining dimer stretched to l(0) in quiescent fluid relaxes
  * along its axis as dl/dt = -2 mu0 k (l - l0), so
- * l(t) - l0 = (l(0) - l0) exp(-2 mu0 k t), mu0 = 1/3 (physics.md 1, 3). */
+ * l(t) - l0 = (l(0) - l0) exp(-2 mu0 k t), mu0 = 1/3 (doc/model.md 1, 3). */
 START_TEST(test_dimer_relaxes) {
   const char *kv[] = {"channel.walls=0", "flow.type=none", "model.rung=free", "fiber.N=2",
                       "fiber.k=3", "fiber.l0=1.0", "fiber.tilt=0.3", "fiber.azimuth=0.7", NULL};

@@ -1,5 +1,5 @@
 /* check_scene.c -- the scene setter, validation and geometry (fib_scene.h,
- * physics.md section 10). */
+ * doc/model.md section 10). */
 #include <math.h>
 #include <string.h>
 #include "fibtest.h"
@@ -32,7 +32,7 @@ static int find_value(const fib_scene *s, const char *key, fib_scene_value *v) {
 /* ---- defaults ---------------------------------------------------------- */
 
 START_TEST(test_defaults) {
-  /* physics.md section 10, the seed's standard run. */
+  /* doc/model.md section 10, the seed's standard run. */
   ck_assert_uint_eq(S->n_fibers, 1);
   const fib_fiber_spec *f = &S->fiber[0];
   ck_assert_int_eq(f->N, 20);
@@ -569,7 +569,7 @@ START_TEST(test_rung_auto) {
     ck_assert_str_eq(v.s, fib_mobility_auto(S)->name);
     ck_assert_str_eq(S->rung, "auto");
   }
-  /* physics.md section 10: 0 -> rpy, and rpy until the wall rungs exist. */
+  /* doc/model.md section 10: 0 -> rpy, and rpy until the wall rungs exist. */
   set_ok(S, "channel.walls", "0");
   ck_assert_str_eq(fib_mobility_auto(S)->name, "rpy");
 }
@@ -604,7 +604,7 @@ END_TEST
 /* When the one-wall rung is registered it refuses the two-wall channel. */
 START_TEST(test_rung_refuses) {
   const fib_mobility_type *T = fib_mobility_lookup("rpy-wall1");
-  if (!T) return; /* not built yet (physics.md section 3) */
+  if (!T) return; /* not built yet (doc/model.md section 3) */
   char key[64];
   set_ok(S, "model.rung", "rpy-wall1");
   ck_assert_int_eq(validate(key), FIB_EREFUSED);

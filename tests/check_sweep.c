@@ -1,7 +1,7 @@
 /* check_sweep.c -- sweep files without MPI (driver/sweep.h): the Cartesian
  * product and its order, zipped keys, deterministic run ids, one-line errors
  * for bad sweeps, the equivalent vm = 1 values, and the flow-amplitude
- * equivalence itself run through the library (physics.md section 1): a run at
+ * equivalence itself run through the library (doc/model.md section 1): a run at
  * vm = alpha equals the run of its equivalent vm = 1 scene, positions at
  * corresponding output times to 1e-8 relative and flip times to their location
  * tolerance. */
@@ -388,7 +388,7 @@ START_TEST(test_vm_equivalence) {
     ck_assert_msg(dmax <= 1e-8 * rmax, "alpha %g frame %zu (t = %g): |dr| %.3g > 1e-8 * %.3g", alpha,
                   f, t1.t[f], dmax, rmax);
   }
-  /* Flips located to 1e-6 in time (physics.md section 6), in either scene's units. */
+  /* Flips located to 1e-6 in time (doc/model.md section 6), in either scene's units. */
   ck_assert_uint_eq(qa->fiber[0].n_flips, q1->fiber[0].n_flips);
   ck_assert_uint_eq(q1->fiber[0].n_flips, 2);
   for (size_t k = 0; k < q1->fiber[0].n_flips; k++)

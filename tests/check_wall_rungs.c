@@ -1,5 +1,5 @@
 /* check_wall_rungs.c -- the wall rungs rpy-wall1 and rpy-wall2 through the rung
- * interface, against exact and closed-form oracles (physics.md 3-5, 9). */
+ * interface, against exact and closed-form oracles (doc/model.md 3-5, 9). */
 #include <string.h>
 #include "fibtest.h"
 #include "fibflow.h"
@@ -21,7 +21,7 @@ static void self_block(fib_mobility *m, double z, double M[9]) {
   for (int p = 0; p < 9; p++) M[p] *= 3.0; /* / mu0 */
 }
 
-/* Oracle: physics.md 5 table (Brenner 1961 perpendicular; O'Neill / Dean-O'Neill
+/* Oracle: doc/model.md 5 table (Brenner 1961 perpendicular; O'Neill / Dean-O'Neill
  * parallel, torque-free) and the RPY-Blake values of the same table.  The rung
  * must reproduce its own model's column to the printed 6 digits, and where it
  * is valid (centre >= 2a) be within the table's error of the exact values:
@@ -51,7 +51,7 @@ START_TEST(test_one_wall_self_mobility) {
 }
 END_TEST
 
-/* Oracle (physics.md 9): as the wall recedes the self correction times z/a
+/* Oracle (doc/model.md 9): as the wall recedes the self correction times z/a
  * tends to -(9/16) mu0 (parallel) and -(9/8) mu0 (perpendicular), the leading
  * Lorentz/Faxen reflection; the pair correction (beads 3a apart horizontally)
  * decays like a/z too: z/a times it tends to a constant. */
@@ -78,7 +78,7 @@ START_TEST(test_receding_wall) {
 }
 END_TEST
 
-/* Oracle (physics.md 4, hydro-reference 2.6): a free sphere in linear shear
+/* Oracle (doc/model.md 4, doc/hydrodynamics.md 2.6): a free sphere in linear shear
  * gamma z x^ above a wall lags the fluid at its centre by one reflection of its
  * stresslet: U_x / (gamma z) - 1 = -(5/16)(a/z)^3 + (1/4)(a/z)^5 - (5/48)(a/z)^7
  * (leading term: Goldman, Cox & Brenner 1967).  No lift (U_z = 0). */
@@ -99,8 +99,8 @@ START_TEST(test_shear_lag) {
 END_TEST
 
 /* Oracle: the superposition closed form, 1 + dmu(z) + dmu(H - z) with the
- * single-wall self terms of hydro-reference 2.3 -- the "superposition"
- * columns of the H = 100a table (hydro-reference 3.3), an exact unit test. */
+ * single-wall self terms of doc/hydrodynamics.md 2.3 -- the "superposition"
+ * columns of the H = 100a table (doc/hydrodynamics.md 3.3), an exact unit test. */
 START_TEST(test_slit_superposition_table) {
   static const double tab[][3] = {
       {1.1, 0.5380557, 0.2639404}, {1.2, 0.5727774, 0.2902310}, {2, 0.7266822, 0.4846147},
@@ -120,7 +120,7 @@ END_TEST
 
 /* Oracle: Faxen's exact midplane result for a sphere between two walls,
  * 6 pi eta a U/F = 1 - 1.004 (a/l) + 0.418 (a/l)^3 + 0.21 (a/l)^4 - 0.169 (a/l)^5,
- * l = H/2 (physics.md 5; hydro-reference 3.2).  Superposition overestimates the
+ * l = H/2 (doc/model.md 5; doc/hydrodynamics.md 3.2).  Superposition overestimates the
  * leading reflection (2 x 9/16 = 1.125 instead of 1.004): the parallel midplane
  * mobility is low by 1.125 (a/l) - 1.004 (a/l) to first order.  Asserted: the
  * error equals that first-order estimate to within the O((a/l)^3) terms. */
@@ -195,7 +195,7 @@ START_TEST(test_wall2_narrow_channel_limit) {
 }
 END_TEST
 
-/* Which scenes each rung accepts (physics.md 3). */
+/* Which scenes each rung accepts (doc/model.md 3). */
 START_TEST(test_accepts) {
   fib_scene *s = fib_scene_alloc();
   char msg[256];

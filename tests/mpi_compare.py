@@ -10,7 +10,7 @@ Equal means: the same link names, link kinds and soft-link targets; the same
 attribute names, types and values; the same dataset types, shapes, chunking,
 filters and values (NaN equals NaN) -- everything except the attributes cpu_s and
 wall_s, the column /summary/cpu_s and the groups parameters/provenance, which
-hold timings, host and command line (physics.md section 7).  --single also
+hold timings, host and command line (doc/model.md section 7).  --single also
 ignores what only a sweep run has: /parameters scene_text, output.file and
 equivalent.*, and the run group's complete attribute.  Exit 0 when equal; else
 the differences (at most 20) on stdout and exit 1.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The output contract (physics.md section 7) as seen from Python.
+"""The output contract (doc/model.md section 7) as seen from Python.
 
 Runs the program named by $FIBFLOW (default build/release/fibflow) on a short
 default scene, then checks every path of the section 7 table with h5py, both

@@ -9,7 +9,7 @@ A developer tool only: the generated C is committed and the build never runs thi
 coefficients are cached in build/derive-cache/ keyed by the source of the recurrence functions and
 M, so that later runs take about 2 minutes; --no-cache recomputes).  Reads tests/data/
 pecnut_resistance_lambda1.txt and batchelor_green_AB.txt (made by scripts/derive/pecnut_oracles.py).
-Formulas: hydro-reference.md sections 4.1-4.4 and 5.1-5.4 (cited as "ref").
+Formulas: doc/hydrodynamics.md sections 4.1-4.4 and 5.1-5.4 (cited as "ref").
 
 Two spheres (equal radii a, s = r/a, gap xi = s - 2, t = 2/s), JO normalisation (A-type by
 6 pi eta a, B-type by 4 pi eta a^2, C-type by 8 pi eta a^3):
@@ -1040,7 +1040,7 @@ HEADER = """\
  * change the script and run `python3 scripts/derive/lub_tables.py`; with --check it
  * recomputes and exits 1 if this file is stale.  Layout and evaluation: lib/lub_functions.h.
  *
- * Sources (hydro-reference.md sections 4-5):
+ * Sources (doc/hydrodynamics.md sections 4-5):
  *   two spheres: Jeffrey & Onishi, J. Fluid Mech. 139, 261 (1984) twin-multipole
  *     recurrences as corrected by Townsend, Phys. Fluids 35, 127126 (2023) (X^A, Y^A, Y^B,
  *     Y^C), and Jeffery's (1915) exact sums for X^C, expanded in t = 2/s to t^{M}, stored as

@@ -7,7 +7,7 @@
 A developer tool only: the generated C is committed and the build never runs this
 script (CI needs no sympy).  Runtime under a minute (sympy 1.14).
 
-What it derives (hydro-reference.md sections 2.1-2.6, 6; physics.md sections 4-5):
+What it derives (doc/hydrodynamics.md sections 2.1-2.6, 6; doc/model.md sections 4-5):
 
   Blake's image tensor (Blake 1971) for a point force at y, height h = y3 > 0, above
   the no-slip wall z = 0, in units of 1/(8 pi eta), with y* = (y1, y2, -y3),
@@ -43,14 +43,14 @@ Assertions (the script exits non-zero and writes nothing if any fails):
   4. The chain-rule differentiation used for speed (working variables R, h = y3,
      rho = 1/|R|) equals sympy's own d/dx, d/dy of the explicit Gw(x1..y3), for
      dM^UF and for the stresslet flow, at random points (1e-20).
-  5. dM^UF self term = hydro-reference section 2.3 closed forms, symbolically.
+  5. dM^UF self term = doc/hydrodynamics.md section 2.3 closed forms, symbolically.
   6. dM^UF pair term = section 2.4 (f1..f5, implemented here independently) at random
      points, and the pair relation dM(x, y) = dM(y, x)^T, to 1e-20 (30 digits).
   7. Free-space analogue: the operator of (b) applied to the Oseen tensor J instead of
-     Gw equals the free-space kernel of physics.md section 4 / lib/rpy_kernels.h for
+     Gw equals the free-space kernel of doc/model.md section 4 / lib/rpy_kernels.h for
      r >= 2a, alpha = -8a^5/(3r^4), beta = -5a^3/(2r^2) + 20a^5/(3r^4), symbolically.
-  8. Stresslet self term in simple shear u = gdot z x^ at height h (physics.md 4,
-     hydro-reference 2.6): dU_x/(gdot h) = -(5/16)(a/h)^3 + (1/4)(a/h)^5 - (5/48)(a/h)^7,
+  8. Stresslet self term in simple shear u = gdot z x^ at height h (doc/model.md 4,
+     doc/hydrodynamics.md 2.6): dU_x/(gdot h) = -(5/16)(a/h)^3 + (1/4)(a/h)^5 - (5/48)(a/h)^7,
      dU_y = dU_z = 0, symbolically.
   9. The emitted polynomials (reduced, e-q-s form) and their Horner evaluation form
      equal the unreduced expressions at random points (30 digits, 1e-20).
@@ -159,7 +159,7 @@ def oseen():
 
 
 def blake_image():
-    """Gw in units of 1/(8 pi eta) (hydro-reference.md 2.1): the bracket is
+    """Gw in units of 1/(8 pi eta) (doc/hydrodynamics.md 2.1): the bracket is
     differentiated with respect to R at fixed h."""
     P = (1, 1, -1)
 
@@ -287,14 +287,14 @@ def check_chain_rule(Gw, M, V):
 
 
 def ref_uf_self(hs):
-    """hydro-reference.md 2.3, units of mu0; hs = z/a."""
+    """doc/hydrodynamics.md 2.3, units of mu0; hs = z/a."""
     par = -sp.Rational(1, 16) * (9 / hs - 2 / hs ** 3 + 1 / hs ** 5)
     perp = -sp.Rational(1, 8) * (9 / hs - 4 / hs ** 3 + 1 / hs ** 5)
     return sp.diag(par, par, perp)
 
 
 def ref_uf_pair(xi, xj):
-    """hydro-reference.md 2.4 (f1..f5), converted to units of mu0 (x 3/4); a = 1."""
+    """doc/hydrodynamics.md 2.4 (f1..f5), converted to units of mu0 (x 3/4); a = 1."""
     Rv = [xi[0] - xj[0], xi[1] - xj[1], xi[2] + xj[2]]
     R = mpmath.sqrt(sum(c * c for c in Rv))
     e = [c / R for c in Rv]
@@ -318,7 +318,7 @@ def check_uf(M, Mred):
     H = sp.Symbol("H", positive=True)  # centre height in units of a
     self_sub = {X1: 0, X2: 0, X3: 2 * H * a, h: H * a, rho: 1 / (2 * H * a)}
     diff = (M.subs(self_sub) - ref_uf_self(H)).applyfunc(sp.simplify)
-    check(diff == sp.zeros(3, 3), "dM^UF self term (x = y) = hydro-reference 2.3 (symbolic)")
+    check(diff == sp.zeros(3, 3), "dM^UF self term (x = y) = doc/hydrodynamics.md 2.3 (symbolic)")
 
     fr = sp.lambdify((ex, ey, ez, q, s), sp.Matrix(3, 3, Mred), "mpmath")
     rng = random.Random(11)
@@ -332,7 +332,7 @@ def check_uf(M, Mred):
             for j in range(3):
                 w_ref = max(w_ref, abs(A[i, j] - ref[i][j]))
                 w_rec = max(w_rec, abs(A[i, j] - B[j, i]))
-    check(w_ref < 1e-20, "dM^UF pair = hydro-reference 2.4 f1..f5 at 40 random pairs, max %.1e"
+    check(w_ref < 1e-20, "dM^UF pair = doc/hydrodynamics.md 2.4 f1..f5 at 40 random pairs, max %.1e"
           % float(w_ref))
     check(w_rec < 1e-20, "dM^UF(x, y) = dM^UF(y, x)^T at 40 random pairs, max %.1e" % float(w_rec))
 
@@ -349,7 +349,7 @@ def check_stresslet_free():
     ok = all(sp.expand(scaled(U[k], 1) - reduce_sphere(sp.expand(alpha * Ee[k] + beta * ev[k] * eEe)))
              == 0 for k in range(3))
     check(ok, "free-space analogue: the operator on J = alpha E.r^ + beta r^(r^.E.r^) of "
-              "physics.md 4, r >= 2a (symbolic)")
+              "doc/model.md 4, r >= 2a (symbolic)")
 
 
 def check_emitted(V, Vred, seed, what):
@@ -479,7 +479,7 @@ HEADER = """\
  *
  * Raw one-wall (z = 0) kernels from Blake's image tensor Gw (J. R. Blake, Proc.
  * Camb. Phil. Soc. 70, 303, 1971) with the Faxen operators on both beads (J. W. Swan
- * & J. F. Brady, Phys. Fluids 19, 113306, 2007; hydro-reference.md 2.1-2.6):
+ * & J. F. Brady, Phys. Fluids 19, 113306, 2007; doc/hydrodynamics.md 2.1-2.6):
  *   dM^UF = (3a/4) (1 + a^2/6 lap_x)(1 + a^2/6 lap_y) Gw          [units mu0]
  *   dU    = (1 + a^2/6 lap_x)(1 + a^2/10 lap_y) [-(5/6) a^3 E_bc d/dy_c Gw_ab]
  * (Gw in units 1/(8 pi eta); the y-derivatives act through R = x - y* and h = y3).
@@ -490,8 +490,8 @@ HEADER = """\
  *   - J + Gw = 0 on z = 0; div_x Gw = 0 and div_y Gw = 0 (symbolic);
  *   - Lorentz reciprocity Gw(x, y) = Gw(y, x)^T (random points, 30 digits);
  *   - its chain-rule derivatives = sympy's d/dx, d/dy of the explicit Gw(x, y);
- *   - dM^UF self term = hydro-reference 2.3 closed forms (symbolic);
- *   - dM^UF pair term = hydro-reference 2.4 f1..f5 and dM(x, y) = dM(y, x)^T at
+ *   - dM^UF self term = doc/hydrodynamics.md 2.3 closed forms (symbolic);
+ *   - dM^UF pair term = doc/hydrodynamics.md 2.4 f1..f5 and dM(x, y) = dM(y, x)^T at
  *     random pairs (30 digits, 1e-20);
  *   - the stresslet operator applied to the Oseen tensor instead of Gw gives exactly
  *     the free-space kernel of lib/rpy_kernels.h (r >= 2a) (symbolic);
