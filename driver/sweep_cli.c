@@ -85,14 +85,14 @@ void fs_print_help(void) {
       "migration_rate, lag_rate, n_rhs, cpu_s (fiber 1; NaN when missing); /sweep the\n"
       "sweep text, its hash and complete = 1 when every run is complete.\n"
       "\n"
-      "Rank 0 schedules (longest runs first) and writes; ranks 1..P-1 fs_compute (with\n"
+      "Rank 0 schedules (longest runs first) and writes; ranks 1..P-1 compute (with\n"
       "P = 1 rank 0 computes too), one BLAS thread each.  On a machine with C cores\n"
       "use P = C + 1 (mpirun --oversubscribe): rank 0 mostly sleeps.\n"
       "\n"
       "Exit status: 0 every run ended with a recorded status (failed runs such as\n"
       "wall-contact or max-steps included: the closing line counts them); 2 bad input\n"
       "(one line on stderr, from rank 0); 1 internal failure; 128 + N after signal N\n"
-      "(SIGINT, SIGTERM: running runs are recorded as fs_interrupted, not complete;\n"
+      "(SIGINT, SIGTERM: running runs are recorded as interrupted, not complete;\n"
       "continue with --resume).\n",
       stdout);
 }

@@ -1,4 +1,4 @@
-/* fib_diag.h -- per-fiber diagnostics (doc/model.md section 6, Slowicka et al. 2012 III.B).
+/* fib_diag.h -- per-fiber diagnostics (doc/model.md section 6, Slowicka et al. 2012 Sec. III.B).
  *
  * Observables are evaluated for every fiber at every output step and stored as
  * obs[o * n_fibers + f] for observable o (FIB_OBS_*) and fiber f (0-based).

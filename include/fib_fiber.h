@@ -5,7 +5,8 @@
  * r[3*i + c] for bead i = 0..n-1 and component c = x, y, z.  Dense matrices are
  * row-major.
  *
- * Model (Slowicka et al., Slowicka et al. 2012 Sec. II.B; Gauger & Stark, PRE 74,
+ * Model (Slowicka et al., J. Chem. Phys. 136, 044904, 2012, Sec. II.B; doc/model.md
+ * section 1; Gauger & Stark, PRE 74,
  * 021907, 2006):
  *   stretching  E_e = (k/2) sum_{i=2..N} (l_i - l0)^2,
  *   bending     E_b = (A/l0) sum_{i=2..N-1} (1 - t^_i . t^_{i+1}),

@@ -146,7 +146,8 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
 size_t fib_scene_value_count(const fib_scene *s);
 
 /* The idx-th resolved key/value (0 <= idx < count), in a stable order (the
- * table order of doc/model.md section 10, fibers 2.. after fiber 1).
+ * order of the key table in lib/scene.c, the README's scene-key table and
+ * fibflow --help (doc/model.md section 10), fibers 2.. after fiber 1).
  * FIB_ERANGE past the end.  v->s points into the scene. */
 int fib_scene_value_at(const fib_scene *s, size_t idx, fib_scene_value *v);
 

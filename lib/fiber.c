@@ -3,7 +3,8 @@
  *
  * Stretching is Hooke's law per bond, bending the Gauger & Stark (PRE 74,
  * 021907, 2006) discretisation E_b = (A/l0) sum (1 - t^_i . t^_{i+1}) as in
- * Slowicka et al. (Slowicka et al. 2012 Sec. II.B).  The seed prints a closed form of
+ * Slowicka et al. (J. Chem. Phys. 136, 044904, 2012, Sec. II.B; doc/model.md
+ * section 1).  The seed prints a closed form of
  * the bending force; we do not transcribe it but differentiate the cosine
  * c = u^.w^ of each bond pair (u = t_i, w = t_{i+1}) directly:
  *   dc/du = g_u = (w^ - c u^)/|u|,   dc/dw = g_w = (u^ - c w^)/|w|,

@@ -89,7 +89,8 @@ static const word_set OUTPUT_AT = {"output mode", output_at_known, output_at_at}
 static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
 #define PATH NULL /* a word without a list: any non-empty text */
 
-/* The key table, in the order of doc/model.md section 10.
+/* The key table (doc/model.md section 10), in the order of the README's
+ * scene-key table and of fibflow --help, which prints it.
  *   F(name, kind, field of fib_fiber_spec, range flags, lo, hi, default, valid, unit, meaning)
  *   S(section, name, kind, field of fib_scene, range flags, lo, hi, word set, ...)
  * Fiber rows come first: their position is the bit of fib_fiber_spec.set_mask.
@@ -114,7 +115,7 @@ static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
   S("channel", "walls", FIB_VALUE_INT, walls, R_GE | R_LE, 0, 2, NULL, "2",               \
     "0, 1 or 2", "1", "0: none; 1: z = 0; 2: z = 0 and z = h")                            \
   S("channel", "repulsion", FIB_VALUE_REAL, repulsion, R_GE, 0, 0, NULL, "0", ">= 0",     \
-    "f0", "bead-wall repulsion strength eps (0: off), see README")                       \
+    "f0", "bead-wall repulsion strength eps (0: off), see doc/model.md section 5") \
   S("channel", "repulsion_range", FIB_VALUE_REAL, repulsion_range, R_GT, 0, 0, NULL,      \
     "0.5", "> 0", "d", "gap below which the repulsion acts")                              \
   S("flow", "type", FIB_VALUE_WORD, flow_type, 0, 0, 0, &FLOWS, "poiseuille",             \
