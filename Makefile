@@ -5,7 +5,8 @@
 #   make check-faults  the fault-injection suite alone (under 3 minutes)
 #   make deps        install missing Debian/pip packages (as root) or print the command
 #   make all         libfibflow.a, libfibflow.so, fibflow, fibflow-sweep
-#   make install     PREFIX=/usr/local DESTDIR=  (library, headers, fibflow.pc, program)
+#   make install     PREFIX=/usr/local DESTDIR=  (library, headers, fibflow.pc, programs,
+#                    manual pages, doc/)
 #   make valgrind    unit suites under valgrind
 #   make clean
 # Switches: SANITIZE=1 (ASan+UBSan, build/sanitize), WERROR=1.
@@ -18,6 +19,8 @@ LIBDIR      ?= $(prefix)/lib
 INCDIR      ?= $(prefix)/include
 BINDIR      ?= $(prefix)/bin
 PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+MANDIR      ?= $(prefix)/share/man
+DOCDIR      ?= $(prefix)/share/doc/fibflow
 
 SANITIZE ?= 0
 WERROR   ?= 0
@@ -68,6 +71,10 @@ UTILS    := $(UTIL_SRC:tests/%.c=$(BUILD)/tests/%)
 BENCH_SRC := $(sort $(wildcard tests/bench_*.c))
 BENCHES  := $(BENCH_SRC:tests/%.c=$(BUILD)/bench/%)
 STATIC   := $(BUILD)/libfibflow.a
+# Manual pages, and the documentation installed as share/doc/fibflow/{README.md,doc/*.md}
+# (the same relative links as in the source tree; doc/README.md is the index).
+MANPAGES := doc/fibflow.1 doc/fibflow-sweep.1
+DOCS     := $(sort $(wildcard doc/*.md))
 SHARED   := $(BUILD)/libfibflow.so.$(VERSION)
 
 .PHONY: all check check-run check-faults demo deps install uninstall valgrind clean bench tests
@@ -205,12 +212,19 @@ install: all
 	install -m 644 $(BUILD)/fibflow.pc $(DESTDIR)$(PKGCONFIGDIR)/
 	install -m 755 $(FIBFLOW) $(DESTDIR)$(BINDIR)/
 	install -m 755 $(FIBFLOW_SWEEP) $(DESTDIR)$(BINDIR)/
+	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(DOCDIR)/doc
+	install -m 644 $(MANPAGES) $(DESTDIR)$(MANDIR)/man1/
+	install -m 644 README.md $(DESTDIR)$(DOCDIR)/
+	install -m 644 $(DOCS) $(DESTDIR)$(DOCDIR)/doc/
 
 uninstall:
 	rm -f $(DESTDIR)$(LIBDIR)/libfibflow.a $(DESTDIR)$(LIBDIR)/libfibflow.so \
 	  $(DESTDIR)$(LIBDIR)/libfibflow.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libfibflow.so.$(VERSION) \
 	  $(DESTDIR)$(PKGCONFIGDIR)/fibflow.pc $(DESTDIR)$(BINDIR)/fibflow \
 	  $(DESTDIR)$(BINDIR)/fibflow-sweep
+	rm -f $(addprefix $(DESTDIR)$(MANDIR)/man1/,$(notdir $(MANPAGES)))
+	rm -f $(DESTDIR)$(DOCDIR)/README.md $(addprefix $(DESTDIR)$(DOCDIR)/doc/,$(notdir $(DOCS)))
+	-rmdir $(DESTDIR)$(DOCDIR)/doc $(DESTDIR)$(DOCDIR) 2>/dev/null
 	rm -f $(addprefix $(DESTDIR)$(INCDIR)/,$(notdir $(wildcard include/fib*.h)))
 
 clean:
