@@ -51,7 +51,7 @@ double fib_diag_dx(const fib_scene *s, size_t f, const double *r);
 double fib_diag_slope(const double *x, const double *y, size_t n);
 
 /* Flips a fiber needs for dz_per_tau: its mean of dz_mid over the tumbles after the
- * first (the start-up transient, README "Output") takes two of them, i.e. four flips. */
+ * first (the start-up transient, doc/model.md section 6) takes two of them, i.e. four flips. */
 #define FIB_DZ_PER_TAU_MIN_FLIPS 4
 
 /* Why a fiber with n_flips flips has no dz_per_tau: a one-line text naming the flips

@@ -20,7 +20,7 @@
 /* Name of the attribute that carries fibflow's units ("d", "d/v_m", ...) on every
  * dataset it writes.  Not H5MD's own `unit`: MDAnalysis's H5MD reader rejects unit
  * strings it does not know (it knows none of fibflow's reduced units) even with
- * convert_units=False, so the file stays readable by every tested reader (README "Output"). */
+ * convert_units=False, so the file stays readable by every tested reader (doc/output.md "Units and other readers"). */
 #define FIB_H5_UNIT_ATTR "fibflow_unit"
 
 #include <stddef.h>

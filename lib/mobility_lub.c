@@ -1,6 +1,6 @@
 /* mobility_lub.c -- the `lub` rung: FT-level Stokesian dynamics, i.e. the far-field
  * hydrodynamics corrected by the exact two-sphere and sphere-wall near fields
- * (README "Why lub matters"; after Durlofsky, Brady & Bossis, J. Fluid Mech.
+ * (doc/accuracy.md "Why lub matters for fibers"; after Durlofsky, Brady & Bossis, J. Fluid Mech.
  * 180, 21, 1987; walls: Swan & Brady, Phys. Fluids 19, 113306, 2007, Eq. 19).
  *
  * Resistance (torques and rotations included; lib/lub_farfield.h for M^far):
@@ -22,7 +22,7 @@
  * Gaps below FIB_LUB_GAP_MIN are evaluated at it (pairs overlapping or touching,
  * beads touching a wall), the far parts at the true geometry.
  *
- * Equations of motion (Durlofsky, Brady & Bossis 1987; README "Why lub matters").  Torque-free beads
+ * Equations of motion (Durlofsky, Brady & Bossis 1987; doc/model.md section 8).  Torque-free beads
  * under the forces F in the ambient flow v0.  The far-field part resists motion
  * relative to what the far-field model gives a free bead, V^f = (Omega^f, U^f):
  *   U^f = v0 + Faxen + the one-step stresslet couplings with their wall images (the
@@ -50,7 +50,7 @@
  * gives M_eff F, ambient U^f - [R^-1 b]_U.  The far field is FT with one-step
  * stresslets (not a self-consistent FTS far field): its stresslets are those of
  * isolated spheres, corrected pair by pair inside the cutoff.  Measured consequence
- * (README, "lub"): exact for two spheres; for a straight 20-bead chain aligned with a
+ * (doc/accuracy.md, "lub against a multipole solution"): exact for two spheres; for a straight 20-bead chain aligned with a
  * shear flow, 25 % faster rotation than HYDROLIB's multipole solution, where an FTS
  * far field (tests/lubmodel_fts.py) is still 14 % off.
  * Walls: the bead-wall correction is exact for the bead's own motion (squeeze,

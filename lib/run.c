@@ -178,7 +178,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     if (!run->Mden || !run->K || !run->JJ) goto fail;
   }
   /* Superposed single-wall images (rpy-wall2) can lose definiteness with many
-   * beads near both walls (README "Narrow channels"): check the mobility at
+   * beads near both walls (doc/accuracy.md "Narrow channels"): check the mobility at
    * most once per output interval while beads are near both walls
    * (check_definite), up to PD_CHECK_MAX_BEADS beads (its dense copy). */
   run->t_pd = -INFINITY;

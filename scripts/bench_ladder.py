@@ -7,10 +7,10 @@ Runs `fibflow` on three scenes (the embedded default scene; the same at z0 = 5; 
 z0 = 10), each with run.max_flips = 5, for every rung that accepts them, at the default
 tolerances (rtol 1e-7, atol 1e-9) and ten times tighter (rtol 1e-8, atol 1e-10), two runs
 at a time.  From each output file: tau1, tau2, the mean dz_mid per tau (flips 2 ... 5, so
-three values: README "Output"), the final lag x_M - v0(z_M) t, CPU seconds and RHS calls.
+three values: doc/model.md section 6), the final lag x_M - v0(z_M) t, CPU seconds and RHS calls.
 
-Written: out/bench/ladder.csv (one row per run) and out/bench/ladder.md (the tables the
-README quotes).  The model error of a rung is its tight-tolerance value against `lub`'s
+Written: out/bench/ladder.csv (one row per run) and out/bench/ladder.md (the tables
+doc/accuracy.md quotes, "The measured ladder", and the README summarises).  The model error of a rung is its tight-tolerance value against `lub`'s
 tight-tolerance value on the same scene; the numerical error is the difference between a
 rung's two tolerances, shown so that the model errors can be read as model errors.
 """

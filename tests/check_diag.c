@@ -232,7 +232,7 @@ START_TEST(test_names) {
 }
 END_TEST
 
-/* Oracle: README "Output" -- dz_per_tau is the mean of dz_mid over tumbles k >= 2, so it
+/* Oracle: doc/model.md section 6 -- dz_per_tau is the mean of dz_mid over tumbles k >= 2, so it
  * exists from 4 flips on; below that the note names the 4 flips and the key that gets
  * them, from 4 on it is empty. */
 START_TEST(test_dz_per_tau_note) {

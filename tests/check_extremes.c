@@ -420,7 +420,7 @@ static const extreme_case cases[] = {
     {.name = "z0=a+0.01", .keys = {"fiber.z0=0.51", "run.t_end=1000"}, .expect = COMPLETE, .code = FIB_END_T_END,
      .band = 0.05, .gap_floor = -0.1,
      .why = "gap 0.01 d above the wall z = 0: the wall rung damps EVERY term of a bead's velocity "
-            "(b_i -> 0) as its centre reaches the wall (README, 'Near the wall'), so its z can only "
+            "(b_i -> 0) as its centre reaches the wall (doc/accuracy.md, 'Near the wall'), so its z can only "
             "decay towards 0, never cross it. t_end 1000 covers the approach (bead 20 sinks to "
             "z = 0.34 with that damping; the flip that follows near t = 1500 folds the fiber "
             "against the wall, non-neighbours down to 0.56 d: a far-field limitation outside this "

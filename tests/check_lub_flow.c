@@ -310,8 +310,8 @@ static double doublet_run(double l0, int coupling, double *mean_bond) {
  * Batchelor & Green 1972) with the equivalent aspect ratio r_e^2 = (2 - B)/B, B the
  * exact two-sphere function at its separation: flip-to-flip time (pi/gdot)(r_e +
  * 1/r_e).  A fibflow run (k = 1e4, tilt 0.1) at l0 = 1.01, 1.05, 1.1, 1.5, B at the
- * run's mean bond length: issue 11 asks for 0.5 %, the runs agree to 1e-4 (README
- * table), held to 1e-3; the old coupling is off by 5-10 %. */
+ * run's mean bond length: issue 11 asks for 0.5 %, the runs agree to 1e-4 (table in
+ * doc/accuracy.md, "Why lub matters for fibers"), held to 1e-3; the old coupling is off by 5-10 %. */
 START_TEST(test_doublet_jeffery) {
   const double l0s[] = {1.01, 1.05, 1.1, 1.5};
   for (size_t k = 0; k < 4; k++) {
@@ -339,7 +339,7 @@ END_TEST
  * (fibflow units).  Within 3 % (issue 11); rpy gives 0.03216 (+52 %).  The chain's
  * rotation in shear and the seed fiber's tumbling time are not asserted: the rung
  * (like an FTS far field, tests/lubmodel_fts.py) misses HYDROLIB's by more than the
- * 2 % asked (README, "lub against a multipole solution"). */
+ * 2 % asked (doc/accuracy.md, "lub against a multipole solution"). */
 START_TEST(test_hydrolib_chain_stretch) {
   enum { NB = 20 };
   double r[3 * NB], F[3 * NB] = {0}, U[3 * NB];

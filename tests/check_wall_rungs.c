@@ -295,7 +295,7 @@ END_TEST
  * walls: k beads in a row along each wall (spacing 1.05, one row above the
  * other) lose it below h ~ 5.5 k d, because the pair couplings across the slit
  * miss the screening of the far wall and add up coherently.  Measured and
- * documented in the README; pinned here for the seed's channel h = 50: 8 beads
+ * documented in doc/accuracy.md ("Narrow channels"); pinned here for the seed's channel h = 50: 8 beads
  * per wall keep it, 10 do not.  (One fiber of N = 20 cannot reach both walls of
  * this channel; several fibers can.) */
 static double rows_eig(double h, int k) {

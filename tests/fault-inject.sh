@@ -72,7 +72,7 @@ for d in $(delays 20 0.05 1.5 run); do
     # Killed before its first flush, HDF5 may not have a superblock yet:
     # then only the size says so (nothing flushed, nothing to keep).  Killed
     # inside a flush (HDF5 1.10 files are not crash-consistent while a flush
-    # writes; README "Output discipline"), the .part can be torn: counted, not
+    # writes; doc/output.md "Output discipline"), the .part can be torn: counted, not
     # failed -- the guarantees that matter (run.h5 untouched, the stale .part
     # refused) are asserted either way.
     if [ -s run.h5.part ]; then

@@ -210,7 +210,7 @@ result dry-run-streams "$why"
 
 # ---- exit statuses: the program's own, and what mpirun makes of them ----------------
 # Each rank's own status through a wrapper; mpirun's as observed with Open MPI
-# 4.1 (README, "Exit status under mpirun"): it passes the ranks' status on (2
+# 4.1 (doc/sweeps.md, "Exit status under mpirun"): it passes the ranks' status on (2
 # for bad input, 143 when the ranks end after SIGTERM), but returns 1 when
 # mpirun itself is sent SIGTERM or SIGINT (it kills the ranks).
 cat >rank.sh <<EOF2
@@ -251,7 +251,7 @@ for to in ranks mpirun; do
       [ "$(sort ranks.txt | tr '\n' ' ')" = "rank 0 $code rank 1 $code " ] || why="$why ranks: $(cat ranks.txt 2>/dev/null | tr '\n' ' ');"
       [ "$rc" -eq "$code" ] || why="$why mpirun exit $rc, want the ranks' $code;"
     else
-      [ "$rc" -eq 1 ] || why="$why mpirun exit $rc after SIG$sig to mpirun, README says 1;"
+      [ "$rc" -eq 1 ] || why="$why mpirun exit $rc after SIG$sig to mpirun, doc/sweeps.md says 1;"
     fi
     result "exit-status-sig$sig-to-$to" "$why"
   done

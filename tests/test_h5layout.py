@@ -197,7 +197,7 @@ def check_fibflow(run, nf):
         check("fibers/%d@dz_per_tau_note is a string" % k, isinstance(note, str), note)
         if isinstance(note, str) and "dz_per_tau" in fg.attrs:
             dz = float(fg.attrs["dz_per_tau"])
-            # README "Output": the mean over tumbles 2 and later, so at least 4 flips
+            # doc/model.md section 6: the mean over tumbles 2 and later, so at least 4 flips
             check("fibers/%d: dz_per_tau is NaN exactly when fewer than 4 flips, and the note says why"
                   % k, (np.isnan(dz) == (n < 4)) and ((note != "") == (n < 4)) and
                   (n >= 4 or "4 flips" in note), (dz, n, note))
@@ -287,7 +287,7 @@ def check_mdanalysis_needs(run, F, B):
     import numpy as np
     pv, tv = pos["value"][()], pos["time"][()]
     # fibflow's units (d, d/v_m) have no MDAnalysis equivalent: the file carries them in
-    # fibflow_unit, and MDAnalysis reads it without conversion (README "Output").
+    # fibflow_unit, and MDAnalysis reads it without conversion (doc/output.md "Units and other readers").
     for kw in ({"convert_units": False},):
         u = mda.Universe.empty(B, trajectory=True)
         u.load_new(run.file.filename, format="H5MD", **kw)
