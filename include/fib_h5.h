@@ -1,4 +1,4 @@
-/* fib_h5.h -- HDF5 output in the H5MD 1.1 layout of physics.md section 7.
+/* fib_h5.h -- HDF5 output in the H5MD 1.1 layout of doc/model.md section 7.
  *
  * A writer fills one run's tree (h5md header, /particles/fiber, /observables,
  * /fibflow, /parameters) under a root group: the file root of a single-run file,
@@ -20,7 +20,7 @@
 /* Name of the attribute that carries fibflow's units ("d", "d/v_m", ...) on every
  * dataset it writes.  Not H5MD's own `unit`: MDAnalysis's H5MD reader rejects unit
  * strings it does not know (it knows none of fibflow's reduced units) even with
- * convert_units=False, so the file stays readable by every tested reader (README "Output"). */
+ * convert_units=False, so the file stays readable by every tested reader (doc/output.md "Units and other readers"). */
 #define FIB_H5_UNIT_ATTR "fibflow_unit"
 
 #include <stddef.h>

@@ -1,12 +1,12 @@
 /* mobility_lub.c -- the `lub` rung: FT-level Stokesian dynamics, i.e. the far-field
  * hydrodynamics corrected by the exact two-sphere and sphere-wall near fields
- * (README "Why lub matters"; after Durlofsky, Brady & Bossis, J. Fluid Mech.
+ * (doc/accuracy.md "Why lub matters for fibers"; after Durlofsky, Brady & Bossis, J. Fluid Mech.
  * 180, 21, 1987; walls: Swan & Brady, Phys. Fluids 19, 113306, 2007, Eq. 19).
  *
  * Resistance (torques and rotations included; lib/lub_farfield.h for M^far):
  *   R = (M^far)^-1 + sum_pairs w(r/a) (R^2B - R^2B,far) + sum_beads,walls w(z/a) (R^W - R^W,far)
  *   M^far     6n x 6n FT grand mobility of the rung auto picks for the walls (rpy,
- *             rpy-wall1, rpy-wall2: physics.md 3), its translational block taken from
+ *             rpy-wall1, rpy-wall2: doc/model.md 3), its translational block taken from
  *             that rung itself, damped and clamped as it is;
  *   R^2B      exact 12 x 12 two-sphere resistance from the JO functions (lub_functions.h;
  *             Jeffrey & Onishi 1984: A = 6 pi eta a [X^A dd + Y^A (I - dd)],
@@ -22,7 +22,7 @@
  * Gaps below FIB_LUB_GAP_MIN are evaluated at it (pairs overlapping or touching,
  * beads touching a wall), the far parts at the true geometry.
  *
- * Equations of motion (Durlofsky, Brady & Bossis 1987; README "Why lub matters").  Torque-free beads
+ * Equations of motion (Durlofsky, Brady & Bossis 1987; doc/model.md section 8).  Torque-free beads
  * under the forces F in the ambient flow v0.  The far-field part resists motion
  * relative to what the far-field model gives a free bead, V^f = (Omega^f, U^f):
  *   U^f = v0 + Faxen + the one-step stresslet couplings with their wall images (the
@@ -50,7 +50,7 @@
  * gives M_eff F, ambient U^f - [R^-1 b]_U.  The far field is FT with one-step
  * stresslets (not a self-consistent FTS far field): its stresslets are those of
  * isolated spheres, corrected pair by pair inside the cutoff.  Measured consequence
- * (README, "lub"): exact for two spheres; for a straight 20-bead chain aligned with a
+ * (doc/accuracy.md, "lub against a multipole solution"): exact for two spheres; for a straight 20-bead chain aligned with a
  * shear flow, 25 % faster rotation than HYDROLIB's multipole solution, where an FTS
  * far field (tests/lubmodel_fts.py) is still 14 % off.
  * Walls: the bead-wall correction is exact for the bead's own motion (squeeze,
@@ -393,7 +393,7 @@ static int wall_block(const fib_mobility *m, const double *r, const lub_view *v,
   /* Exact R^W (lub_functions.h): F = 6 pi eta a [F* U_par + lambda_perp U_z]
    * + s 8 pi eta a^2 G* z^ x Omega, T = -s 8 pi eta a^2 G* z^ x U + 8 pi eta a^3
    * [G_r Omega_par + Z_r Omega_z], s = +1 for the wall below the bead, -1 above
-   * (the mirror image, det P = -1, hydro-reference 3.1). */
+   * (the mirror image, det P = -1, doc/hydrodynamics.md 3.1). */
   const double Z[9] = {0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0}; /* [z^ x] */
   const double cpl = (k ? -1.0 : 1.0) * 2.0 * cB * W[FIB_LUB_W_GSTAR];
   memset(D, 0, 36 * sizeof *D);
@@ -693,7 +693,7 @@ int fib_lub_resistance(const fib_mobility *m, const double *r, double *R) {
   return FIB_SUCCESS;
 }
 
-/* lub accepts what its far-field rung accepts (physics.md 3). */
+/* lub accepts what its far-field rung accepts (doc/model.md 3). */
 static int lub_accepts(const fib_scene *s, char *msg, size_t len) {
   const fib_mobility_type *far = fib_lub_far_type(s->walls);
   if (!far)

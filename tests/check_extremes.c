@@ -1,12 +1,12 @@
 /* check_extremes.c -- stability at the extremes (issue 4): the embedded default
- * scene (physics.md 10 defaults + run.max_flips = 3; rung auto -> rpy-wall2,
+ * scene (doc/model.md 10 defaults + run.max_flips = 3; rung auto -> rpy-wall2,
  * stepper msbdf, rtol 1e-7, atol 1e-9, frozen Jacobian) with ONE factor pushed
  * to an extreme, and the outcome each one must have, written next to it in the
  * table `cases` below.  An outcome is one of
  *   COMPLETE  the run ends normally (t-end or max-flips, as the row says) with
  *             finite frames, every bead centre strictly inside (0, h) (no wall
  *             crossing), length/L0 within the row's band at every frame
- *             (length = sum l_i + 1, L0 = (N - 1) l0 + 1, physics.md 6), min_gap
+ *             (length = sum l_i + 1, L0 = (N - 1) l0 + 1, doc/model.md 6), min_gap
  *             above the row's floor, and the row's number of flips;
  *   STOP      the run ends early with the named status (fib_end_word), frames
  *             finite and centres within [0, h] up to the stop;
@@ -420,7 +420,7 @@ static const extreme_case cases[] = {
     {.name = "z0=a+0.01", .keys = {"fiber.z0=0.51", "run.t_end=1000"}, .expect = COMPLETE, .code = FIB_END_T_END,
      .band = 0.05, .gap_floor = -0.1,
      .why = "gap 0.01 d above the wall z = 0: the wall rung damps EVERY term of a bead's velocity "
-            "(b_i -> 0) as its centre reaches the wall (README, 'Near the wall'), so its z can only "
+            "(b_i -> 0) as its centre reaches the wall (doc/accuracy.md, 'Near the wall'), so its z can only "
             "decay towards 0, never cross it. t_end 1000 covers the approach (bead 20 sinks to "
             "z = 0.34 with that damping; the flip that follows near t = 1500 folds the fiber "
             "against the wall, non-neighbours down to 0.56 d: a far-field limitation outside this "
