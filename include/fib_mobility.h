@@ -66,10 +66,11 @@ typedef struct fib_mobility_type {
 
 /* Most threads an instance splits its pair passes over. */
 #define FIB_THREADS_MAX 64
-/* Below this many beads the automatic thread count (0) is 1: a pair pass is
- * then too short for the fork and the reduction to pay (measured with
- * `make bench`, README "Threads"). */
-#define FIB_THREADS_AUTO_MIN_BEADS 300
+/* Below this many beads the automatic thread count (0) is 1.  Measured on the
+ * 2-core development VM (doc/performance.md, "Threads"): two threads make a
+ * velocity evaluation 1.2x (rpy) to 1.6x (rpy-wall2) faster at 100 beads and
+ * gain little or lose below 50 for rpy. */
+#define FIB_THREADS_AUTO_MIN_BEADS 100
 
 /* A rung instance: plain data, readable by rung implementations. */
 struct fib_mobility {
