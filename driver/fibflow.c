@@ -23,7 +23,9 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <sys/stat.h>
 #include <gsl/gsl_errno.h>
+#include <hdf5.h>
 #include "fibflow.h"
 #include "scene_ini.h"
 
@@ -45,6 +47,9 @@ typedef struct options {
   const char *out;        /* -o */
   int quiet, help, version;
   int force;              /* --force: replace a non-fibflow file, overwrite a stale .part */
+  const char *cont;       /* --continue FILE */
+  const char *replay;     /* --replay FILE */
+  const char *run_id;     /* --run ID (a sweep file's run, with --replay) */
 } options;
 
 /* Set by SIGINT/SIGTERM; the run polls it and ends as "interrupted". */
@@ -77,6 +82,8 @@ static double now_s(void) {
 
 static const char usage_line[] =
     "usage: fibflow [SCENE.ini] [--set section.key=value]... [-o OUT.h5] [--force] [--quiet]\n"
+    "       fibflow --continue OUT.h5 [--set run.t_end=T | run.max_flips=N]... -o NEW.h5\n"
+    "       fibflow --replay OUT.h5 [--run ID] [--set section.key=value]... -o NEW.h5\n"
     "       fibflow mobility [SCENE.ini] [--set section.key=value]...\n"
     "       fibflow --help | --version\n";
 
@@ -103,6 +110,13 @@ static int parse_args(int argc, char **argv, options *o) {
         o->quiet = 1;
       } else if (strcmp(a, "--force") == 0) {
         o->force = 1;
+      } else if (strcmp(a, "--continue") == 0 || strcmp(a, "--replay") == 0 || strcmp(a, "--run") == 0) {
+        val = i + 1 < argc ? argv[++i] : NULL;
+        if (!val) return driver_say(EXIT_BAD_INPUT, "fibflow: %s needs %s", a, a[2] == 'r' && a[3] == 'u' ? "a run id" : "a file name");
+        if (o->mobility) return driver_say(EXIT_BAD_INPUT, "fibflow mobility: %s: not an option here", a);
+        if (a[2] == 'c') o->cont = val;
+        else if (a[3] == 'e') o->replay = val;
+        else o->run_id = val;
       } else if (strcmp(a, "--set") == 0 || strncmp(a, "--set=", 6) == 0) {
         val = a[5] == '=' ? a + 6 : (i + 1 < argc ? argv[++i] : NULL);
         if (!val) return driver_say(EXIT_BAD_INPUT, "fibflow: --set needs section.key=value");
@@ -117,6 +131,9 @@ static int parse_args(int argc, char **argv, options *o) {
       } else {
         return driver_say(EXIT_BAD_INPUT, "fibflow: unknown option \"%s\" (see fibflow --help)", a);
       }
+    } else if (o->cont || o->replay) {
+      return driver_say(EXIT_BAD_INPUT, "fibflow: %s: no scene file with %s (the scene is the stored run's)", a,
+                        o->cont ? "--continue" : "--replay");
     } else if (o->scene_file) {
       return driver_say(EXIT_BAD_INPUT, "fibflow: %s: a second scene file (one only; the first is %s)", a,
                   o->scene_file);
@@ -124,6 +141,11 @@ static int parse_args(int argc, char **argv, options *o) {
       o->scene_file = a;
     }
   }
+  if (o->cont && o->replay) return driver_say(EXIT_BAD_INPUT, "fibflow: --continue and --replay: one at a time");
+  if ((o->cont || o->replay) && o->scene_file)
+    return driver_say(EXIT_BAD_INPUT, "fibflow: %s: no scene file with %s (the scene is the stored run's)",
+                      o->scene_file, o->cont ? "--continue" : "--replay");
+  if (o->run_id && !o->replay) return driver_say(EXIT_BAD_INPUT, "fibflow: --run %s: only with --replay SWEEP.h5", o->run_id);
   return 0;
 }
 
@@ -139,6 +161,13 @@ static void print_help(void) {
         "  -o, --output FILE        output file (overrides output.file)\n"
         "      --force              replace an existing OUT.h5 that is not a fibflow\n"
         "                           output, and overwrite a stale OUT.h5.part\n"
+        "      --continue OUT.h5    go on with the run of OUT.h5 where it stopped, into a\n"
+        "                           new file (-o) holding the whole run: its frames, then\n"
+        "                           the new ones; --set may change run.t_end, run.max_flips,\n"
+        "                           run.max_steps and run.max_wall_s only\n"
+        "      --replay OUT.h5      run again the scene stored in OUT.h5\n"
+        "                           (/parameters/scene_text) into a new file (-o)\n"
+        "      --run ID             with --replay of a fibflow-sweep file: the run /runs/ID\n"
         "  -q, --quiet              no progress line, no summary\n"
         "  -h, --help               this text\n"
         "      --version            version and git revision\n"
@@ -337,7 +366,15 @@ static void print_summary(const driver *d, const fib_run_summary *sum, const cha
   fprintf(stderr, "fibflow: wrote %s\n", path);
 }
 
-static int run_scene(const options *o, scene_ini *ini, const char *command_line) {
+/* What --continue and --replay bring along: the stored run's tree (its
+ * frames are copied first when resuming), its state, and the input text. */
+typedef struct origin_run {
+  hid_t root;             /* the stored run's root group, or H5I_INVALID_HID */
+  const fib_run_state *resume; /* go on from here (--continue), or NULL */
+  const char *input;      /* /parameters/scene_input of the new file */
+} origin_run;
+
+static int run_scene(const options *o, scene_ini *ini, const char *command_line, const origin_run *from) {
   const fib_scene *s = scene_ini_scene(ini);
   char msg[1024], why[1024];
   int st;
@@ -345,12 +382,23 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
    * take is still bad input with nothing written. */
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
   if (!run) return driver_say(driver_exit_code(st), "fibflow: %s", msg);
+  if (from && from->resume && (st = fib_run_resume(run, from->resume, msg, sizeof msg))) {
+    fib_run_free(run);
+    return driver_say(driver_exit_code(st), "fibflow: --continue %s: %s", o->cont, msg);
+  }
+  char *resolved = scene_ini_resolved_text(s, "fibflow: the resolved scene of this run (fibflow FILE reruns it)", NULL);
+  if (!resolved) {
+    fib_run_free(run);
+    return driver_say(EXIT_BAD_INPUT, "fibflow: the scene cannot be written back as INI text (a word with a newline, "
+                      "a leading or trailing blank, or \" ;\")");
+  }
 
   /* From here a signal ends the run properly instead of killing the process. */
   install_signals();
-  fib_provenance prov = {command_line, scene_ini_text(ini)};
+  fib_provenance prov = {command_line, resolved, from ? from->input : scene_ini_text(ini)};
   fib_h5 *w = fib_h5_create(s->output_file, o->force ? FIB_OUTPUT_FORCE : 0, s, &prov, &st,
                             why, sizeof why);
+  free(resolved);
   if (!w) {
     fib_run_free(run);
     scene_ini_report(ini, "output.file", st, why, msg, sizeof msg);
@@ -358,6 +406,12 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   }
   driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
   d.t_last_print = d.t_start;
+  /* A continued run's file holds the whole run: the stored frames first. */
+  if (from && from->resume && (st = fib_h5_read_frames(from->root, on_frame, &d, msg, sizeof msg))) {
+    fib_h5_discard(w); /* nothing reaches the final name */
+    fib_run_free(run);
+    return driver_say(EXIT_INTERNAL, "fibflow: --continue: %s", msg);
+  }
   fib_run_hooks hooks = {on_frame, on_progress, &d, &interrupted};
   int rst = fib_run_execute(run, &hooks, msg, sizeof msg);
   if (d.printed) fputc('\n', stderr);
@@ -375,6 +429,188 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line)
   else if (cst) code = driver_say(EXIT_INTERNAL, "fibflow: %s", cmsg);
   if (!o->quiet && !cst) print_summary(&d, sum, s->output_file);
   fib_run_free(run);
+  return code;
+}
+
+/* ---- --continue and --replay ------------------------------------------------ */
+
+/* The keys --continue may change: how far the run goes, not what it is. */
+static const char *const continue_keys[] = {"run.t_end", "run.max_flips", "run.max_steps", "run.max_wall_s", NULL};
+
+/* 1 when a and b name the same existing file. */
+static int same_file(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (strcmp(a, b) == 0) return 1;
+  return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+/* Ends a run may go on from: it stopped on a limit or was interrupted. */
+static int continuable(const char *status) {
+  static const char *const ok[] = {"t-end", "max-flips", "max-steps", "wall-clock", "interrupted", NULL};
+  for (size_t i = 0; ok[i]; i++)
+    if (strcmp(status, ok[i]) == 0) return 1;
+  return 0;
+}
+
+/* Append "LINE\n" to *buf (malloc'd, grown); 0 or -1 when out of memory. */
+static int append_line(char **buf, const char *a, const char *b) {
+  size_t n = *buf ? strlen(*buf) : 0, m = strlen(a) + strlen(b) + 2;
+  char *g = realloc(*buf, n + m + 1);
+  if (!g) return -1;
+  snprintf(g + n, m + 1, "%s%s\n", a, b);
+  *buf = g;
+  return 0;
+}
+
+static int continue_or_replay(const options *o, const char *command_line) {
+  const char *in = o->cont ? o->cont : o->replay, *opt = o->cont ? "--continue" : "--replay";
+  char msg[2048], q[FIB_PATH_MAX + 16];
+  fib_output_quote(in, q, sizeof q);
+  int is = fib_output_is_fibflow(in, msg, sizeof msg);
+  if (is < 0) return driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: %s", opt, q, msg);
+  if (is == 0) return driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: not a fibflow output", opt, q);
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t file = H5Fopen(in, H5F_ACC_RDONLY, H5P_DEFAULT), root = -1, par = -1, fg = -1;
+  if (file < 0) return driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: cannot open it as HDF5", opt, q);
+  int code = 0, st;
+  char *text = NULL, *input = NULL, *status = NULL, path[64];
+  scene_ini *ini = NULL;
+  fib_run_state *state = NULL;
+  int sweep = H5Lexists(file, "runs", H5P_DEFAULT) > 0;
+  if (sweep && !o->run_id) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: a fibflow-sweep file: say which run with --run ID (its /runs)",
+                      opt, q);
+    goto out;
+  }
+  if (sweep && o->cont) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: a fibflow-sweep file: sweep runs cannot be continued "
+                      "(replay one with --replay %s --run ID)", q, q);
+    goto out;
+  }
+  if (!sweep && o->run_id) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: --run %s: %s is a single run's file, not a sweep's", o->run_id, q);
+    goto out;
+  }
+  snprintf(path, sizeof path, sweep ? "/runs/%.40s" : "/", o->run_id);
+  if (sweep && (strlen(o->run_id) > 40 || strchr(o->run_id, '/') || H5Lexists(file, path, H5P_DEFAULT) <= 0)) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: --run %s: no run /runs/%s in %s", o->run_id, o->run_id, q);
+    goto out;
+  }
+  if ((root = H5Gopen2(file, path, H5P_DEFAULT)) < 0 || (par = H5Gopen2(root, "parameters", H5P_DEFAULT)) < 0) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: no %s/parameters", opt, q, sweep ? path : "");
+    goto out;
+  }
+  if ((st = fib_h5_read_text(par, "scene_text", &text, msg, sizeof msg)) ||
+      (st = fib_h5_read_text(par, "scene_input", &input, msg, sizeof msg))) {
+    code = driver_say(driver_exit_code(st), "fibflow: %s: %s", opt, msg);
+    goto out;
+  }
+  /* The stored scene, then the overrides of this command. */
+  char name[FIB_PATH_MAX + 128];
+  snprintf(name, sizeof name, "%s:%s%sparameters/scene_text", in, path, sweep ? "/" : "");
+  if (!(ini = scene_ini_alloc())) {
+    code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+    goto out;
+  }
+  st = scene_ini_read_text(ini, name, text, msg, sizeof msg);
+  if (st) {
+    code = driver_say(driver_exit_code(st), "fibflow: %s %s: the stored scene does not read back: %s", opt, q, msg);
+    goto out;
+  }
+  if (append_line(&input, opt[2] == 'c' ? "--continue " : "--replay ", in) ||
+      (o->run_id && append_line(&input, "--run ", o->run_id))) {
+    code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+    goto out;
+  }
+  for (size_t i = 0; i < o->n_sets; i++) {
+    if (o->cont) {
+      int allowed = 0;
+      for (size_t k = 0; continue_keys[k]; k++) {
+        size_t n = strlen(continue_keys[k]);
+        const char *a = o->sets[i];
+        while (*a == ' ' || *a == '\t') a++;
+        if (strncmp(a, continue_keys[k], n) == 0 && (a[n] == '=' || a[n] == ' ' || a[n] == '\t')) allowed = 1;
+      }
+      if (!allowed) {
+        code = driver_say(EXIT_BAD_INPUT,
+                          "--set %s: --continue changes only run.t_end, run.max_flips, run.max_steps and "
+                          "run.max_wall_s (the rest is the stored run's; use --replay to run it with other values)",
+                          o->sets[i]);
+        goto out;
+      }
+    }
+    if ((st = scene_ini_set_arg(ini, o->sets[i], msg, sizeof msg))) {
+      code = driver_say(driver_exit_code(st), "%s", msg);
+      goto out;
+    }
+    if (append_line(&input, "--set ", o->sets[i])) {
+      code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+      goto out;
+    }
+  }
+  if (o->out) {
+    if ((st = scene_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg))) {
+      code = driver_say(driver_exit_code(st), "%s", msg);
+      goto out;
+    }
+    if (append_line(&input, "-o ", o->out)) {
+      code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+      goto out;
+    }
+  }
+  if ((st = scene_ini_validate(ini, msg, sizeof msg))) {
+    code = driver_say(driver_exit_code(st), "%s", msg);
+    goto out;
+  }
+  const fib_scene *s = scene_ini_scene(ini);
+  if (same_file(s->output_file, in)) {
+    char qo[FIB_PATH_MAX + 16];
+    fib_output_quote(s->output_file, qo, sizeof qo);
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: the output %s%s is the input itself; give -o NEW.h5 (the "
+                      "input is never written over)", opt, q, qo, o->out ? "" : " (the stored output.file)");
+    goto out;
+  }
+  origin_run from = {root, NULL, input};
+  if (o->cont) {
+    if ((fg = H5Gopen2(root, "fibflow", H5P_DEFAULT)) < 0 ||
+        (st = fib_h5_read_text(fg, "status", &status, msg, sizeof msg))) {
+      code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: no /fibflow status", q);
+      goto out;
+    }
+    if (!continuable(status)) {
+      code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: the run ended as %s; only a run that stopped on a "
+                        "limit (t-end, max-flips, max-steps, wall-clock) or was interrupted can go on", q, status);
+      goto out;
+    }
+    if (!(state = fib_h5_read_state(root, &st, msg, sizeof msg))) {
+      code = driver_say(driver_exit_code(st), "fibflow: --continue: %s", msg);
+      goto out;
+    }
+    if (!(s->t_end > state->t)) {
+      code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: run.t_end = %.9g: the run is already at t = %.9g "
+                        "(raise it: --set run.t_end=...)", q, s->t_end, state->t);
+      goto out;
+    }
+    int more = s->max_flips == 0;
+    for (size_t f = 0; f < state->n_fibers && !more; f++) more = state->fiber[f].n_flips < (size_t)s->max_flips;
+    if (!more) {
+      code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: run.max_flips = %ld: every fiber has flipped that "
+                        "often already (raise it: --set run.max_flips=...)", q, s->max_flips);
+      goto out;
+    }
+    from.resume = state;
+  }
+  code = run_scene(o, ini, command_line, &from);
+out:
+  fib_run_state_free(state);
+  scene_ini_free(ini);
+  free(text);
+  free(input);
+  free(status);
+  if (fg >= 0) H5Gclose(fg);
+  if (par >= 0) H5Gclose(par);
+  if (root >= 0) H5Gclose(root);
+  H5Fclose(file);
   return code;
 }
 
@@ -403,6 +639,13 @@ int main(int argc, char **argv) {
     free(o.sets);
     return fflush(stdout) ? EXIT_INTERNAL : 0;
   }
+  if (o.cont || o.replay) {
+    char *cl = scene_ini_command_line(argc, argv);
+    code = cl ? continue_or_replay(&o, cl) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+    free(cl);
+    free(o.sets);
+    return code;
+  }
   scene_ini *ini = NULL;
   code = load_scene(&o, &ini);
   if (!code) {
@@ -410,7 +653,7 @@ int main(int argc, char **argv) {
       code = print_mobility(&o, ini);
     } else {
       char *cl = scene_ini_command_line(argc, argv);
-      code = cl ? run_scene(&o, ini, cl) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
+      code = cl ? run_scene(&o, ini, cl, NULL) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
       free(cl);
     }
   }

@@ -9,6 +9,7 @@
  * value, configparser style) and refuses over-long lines instead of letting
  * inih silently split them.
  */
+#include <ctype.h>
 #include <errno.h>
 #include <ini.h>
 #include <stdarg.h>
@@ -646,4 +647,61 @@ int driver_say(int code, const char *fmt, ...) {
 
 int driver_exit_code(int status) {
   return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
+}
+
+/* ---- the resolved scene as INI ------------------------------------------- */
+
+char *scene_ini_resolved_text(const fib_scene *s, const char *header, const char *output_file) {
+  size_t cap = 4096, used = 0;
+  char *buf = malloc(cap), section[80] = "";
+  if (!buf) return NULL;
+  buf[0] = '\0';
+  size_t n = fib_scene_value_count(s);
+  for (size_t i = 0; i <= n; i++) {
+    char line[FIB_PATH_MAX + 160];
+    line[0] = '\0';
+    if (i == 0 && header) {
+      snprintf(line, sizeof line, "; %s\n", header);
+    } else if (i > 0) {
+      fib_scene_value v;
+      if (fib_scene_value_at(s, i - 1, &v) != FIB_SUCCESS) goto fail;
+      const char *dot = strrchr(v.key, '.');
+      if (!dot) goto fail;
+      size_t ns = (size_t)(dot - v.key);
+      int k = 0;
+      if (strlen(section) != ns || strncmp(section, v.key, ns) != 0) {
+        snprintf(section, sizeof section, "%.*s", (int)ns, v.key);
+        k = snprintf(line, sizeof line, "%s[%s]\n", i > 1 ? "\n" : "", section);
+      }
+      char val[FIB_PATH_MAX + 32];
+      switch (v.kind) {
+      case FIB_VALUE_INT: snprintf(val, sizeof val, "%ld", v.i); break;
+      case FIB_VALUE_REAL: snprintf(val, sizeof val, "%.17g", v.x); break;
+      case FIB_VALUE_WORD: {
+        const char *w = strcmp(v.key, "model.rung") == 0 && s->rung_resolved[0] ? s->rung_resolved : v.s;
+        if (output_file && strcmp(v.key, "output.file") == 0) w = output_file;
+        size_t wl = strlen(w);
+        if (strpbrk(w, "\n\r") || strstr(w, " ;") || strstr(w, "\t;") ||
+            (wl && (isspace((unsigned char)w[0]) || isspace((unsigned char)w[wl - 1]))))
+          goto fail;
+        snprintf(val, sizeof val, "%s", w);
+        break;
+      }
+      }
+      snprintf(line + k, sizeof line - (size_t)k, "%s = %s\n", dot + 1, val);
+    }
+    size_t ln = strlen(line);
+    if (used + ln + 1 > cap) {
+      while (used + ln + 1 > cap) cap *= 2;
+      char *g = realloc(buf, cap);
+      if (!g) goto fail;
+      buf = g;
+    }
+    memcpy(buf + used, line, ln + 1);
+    used += ln;
+  }
+  return buf;
+fail:
+  free(buf);
+  return NULL;
 }

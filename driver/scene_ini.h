@@ -97,6 +97,16 @@ fib_scene *scene_ini_scene(const scene_ini *ini);
  * line per override ("--set ARG", "-o VALUE"), in order.  Owned by the reader. */
 const char *scene_ini_text(const scene_ini *ini);
 
+/* The validated scene s as a runnable INI text: a comment line `header`
+ * (none if NULL), then every key of fib_scene_value_at with its effective
+ * value (reals %.17g, model.rung as resolved), section by section, so that
+ * reading it back gives the same scene (the /parameters/scene_text of a run,
+ * README "Continuing and replaying runs").  Newly allocated; NULL when out of
+ * memory or when a word holds a character INI cannot carry (a newline, a
+ * leading or trailing blank, " ;").  output_file, when not NULL, stands for
+ * the scene's output.file (a sweep run's scene holds its group there). */
+char *scene_ini_resolved_text(const fib_scene *s, const char *header, const char *output_file);
+
 /* Where key (a --set name such as "fiber.2.z0") was last given: 1 with
  * *source (file name, "--set" or the option), *line (0 for options) and
  * *value (the text given), else 0.  Pointers owned by the reader. */

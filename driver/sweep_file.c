@@ -430,7 +430,15 @@ int fs_write_run(outfile *o, const sweep *sw, const result *R, const char *text,
   for (size_t k = 0; k < sweep_keys(sw); k++)
     used += (size_t)snprintf(scene_text + used, tn - used, "--set %s=%s\n", sweep_key(sw, k),
                              sweep_item(sw, run, k));
-  fib_provenance prov = {command_line, scene_text};
+  /* The run's scene as a runnable INI; its output.file is the sweep file
+   * (fibflow --replay SWEEP.h5 --run ID then needs -o to write elsewhere). */
+  char *resolved = scene_ini_resolved_text(s, "fibflow-sweep: the resolved scene of this run", o->path);
+  if (!resolved) {
+    free(scene_text);
+    fib_error_raise(FIB_ENOMEM, msg, len, PROG ": out of memory");
+    return -1;
+  }
+  fib_provenance prov = {command_line, resolved, scene_text};
   hid_t g = -1, par = -1, pv = -1;
   fib_h5 *w = NULL;
   if (H5Lexists(o->runs, id, H5P_DEFAULT) > 0 && H5Ldelete(o->runs, id, H5P_DEFAULT) < 0) {
@@ -504,6 +512,7 @@ out:
   if (par >= 0) H5Gclose(par);
   if (g >= 0) H5Gclose(g);
   free(scene_text);
+  free(resolved);
   return rc;
 }
 

@@ -194,6 +194,7 @@ int fs_decode(const unsigned char *p, size_t n, result *R) {
   R->rank = rank;
   if (!ok) return 0;
   fib_run_summary *s = &R->sum;
+  s->state = NULL; /* the continuation state stays on the worker */
   get(&r, &end, sizeof end);
   s->end = end;
   get(&r, s->detail, sizeof s->detail);

@@ -36,7 +36,8 @@
  * host and UTC date.  Strings are borrowed; NULL is written as "". */
 typedef struct fib_provenance {
   const char *command_line; /* the program's argv joined by spaces */
-  const char *scene_text;   /* the input as given: scene file text plus --set lines */
+  const char *scene_text;   /* the resolved scene as a runnable INI (every key, effective values) */
+  const char *scene_input;  /* the input as given: scene file text plus --set lines */
 } fib_provenance;
 
 typedef struct fib_h5 fib_h5;
@@ -61,7 +62,12 @@ fib_h5 *fib_h5_create_in(hid_t loc, const fib_scene *s, const fib_provenance *p,
 int fib_h5_frame(void *ctx, const fib_frame *fr);
 
 /* Write /fibflow (run summary attributes, per-fiber flips and tau, soft links),
- * flush.  Returns 0 or FIB_EIO. */
+ * flush.  When sum->state is set, also /fibflow/continuation, what
+ * fib_run_resume needs to go on: attributes t, h (next trial step),
+ * frame_velocity (x_lab = x_state + frame_velocity t), frame_origin_t (0),
+ * n_steps, n_rhs, n_jac, cpu_s, wall_s (whole run); datasets state [dim]
+ * (fib_run.h's y), x_M0 [n_fibers], event_side [n_fibers] (int32) and
+ * lag_fit [6 n_fibers] (fib_run_state).  Returns 0 or FIB_EIO. */
 int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len);
 
 /* Flush and close every HDF5 object and the file; for files from
@@ -70,6 +76,12 @@ int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len);
  * file and the errno text).  w is freed and the claim released in every case;
  * NULL does nothing. */
 int fib_h5_close(fib_h5 *w, char *msg, size_t len);
+
+/* Give up a file from fib_h5_create before it is finished (e.g. copying a
+ * continued run's frames failed): close it, remove path.part, release the
+ * claim; path is untouched.  For fib_h5_create_in it only closes.  w is
+ * freed; NULL does nothing. */
+void fib_h5_discard(fib_h5 *w);
 
 /* Attribute helpers for callers that add to a fibflow tree (fibflow-sweep): a
  * scalar attribute `name` on obj, replacing one of the same name, in the file
@@ -102,6 +114,28 @@ void fib_h5_error_text(char *buf, size_t len);
  * dataset that cannot be read and why ("filter returned failure during read"
  * for a damaged chunk).  Allocates one dataset's size at a time. */
 int fib_h5_verify(hid_t loc, char *msg, size_t len);
+
+/* ---- reading a run back (continuing, replaying; lib/h5_read.c) ---------- */
+
+/* The text attribute or scalar string dataset `name` of group loc (how
+ * scene_text is stored) into *text (malloc'd, NUL-terminated).  FIB_SUCCESS,
+ * FIB_EIO (absent or unreadable: msg names it), FIB_ENOMEM. */
+int fib_h5_read_text(hid_t loc, const char *name, char **text, char *msg, size_t len);
+
+/* The state stored by fib_h5_finish under root (a run file's "/" or a sweep's
+ * /runs/<id>): /fibflow/continuation and the flips of /fibflow/fibers/K.
+ * Allocated (fib_run_state_free); NULL with *status FIB_EIO (absent: a file
+ * of an older fibflow or of a sweep, or unreadable; msg says which) or
+ * FIB_ENOMEM. */
+fib_run_state *fib_h5_read_state(hid_t root, int *status, char *msg, size_t len);
+
+/* Hand every frame of the run under root (step, time, positions,
+ * observables), in order, to frame(ctx, fr) (fib_run_hooks.frame-compatible,
+ * e.g. fib_h5_frame to copy them); stops at the first non-zero return.  Reads
+ * one frame at a time.  Returns 0, FIB_EIO (unreadable, inconsistent
+ * lengths, or the hook failed: msg says which), FIB_ENOMEM. */
+int fib_h5_read_frames(hid_t root, int (*frame)(void *ctx, const fib_frame *fr), void *ctx,
+                       char *msg, size_t len);
 
 /* A fixed-length string type of n bytes (NUL-terminated, ASCII or UTF-8) for
  * reading and writing such strings; the caller closes it (H5Tclose).  < 0 on failure. */

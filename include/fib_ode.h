@@ -73,7 +73,30 @@ typedef struct fib_ode_opts {
    * bsimp, whose orders and steps no such interpolant matches, land on output
    * times either way.  Events and the final state are never interpolated. */
   int interpolate;
+  /* NULL: start at t0 with the first frame there.  Else go on with an
+   * integration that stopped at resume->t (t0 <= t < t_end) in state y: no
+   * frame at the start, outputs stay at t0 + k dt_out (the first one after t),
+   * the first trial step is resume->h, the event functions keep the sides
+   * they had (so a zero just located is not counted again) and accepted steps
+   * count on from resume->n_steps (also against max_steps).  The stepper's
+   * own history starts afresh: a one-step stepper (the Runge-Kutta ones)
+   * resumed at the end of a step goes on exactly as without the stop;
+   * multistep steppers (msbdf, msadams) restart at order 1, and the
+   * value-only interpolant of the implicit steppers has one point to start
+   * from. */
+  const struct fib_ode_resume *resume;
+  /* NULL, or [n_events]: receives on return each event function's last
+   * non-zero sign (0: none yet), what fib_ode_resume.side takes. */
+  int *side_out;
 } fib_ode_opts;
+
+/* Where a stopped integration goes on from (fib_ode_opts.resume). */
+typedef struct fib_ode_resume {
+  double t;              /* time of the state handed to fib_ode_run */
+  double h;              /* first trial step (> 0): fib_ode_result.h of the stopped run */
+  unsigned long n_steps; /* accepted steps before */
+  const int *side;       /* [n_events] last non-zero sign of each event function */
+} fib_ode_resume;
 
 typedef struct fib_ode_result {
   int end;                 /* FIB_END_* */
@@ -81,6 +104,7 @@ typedef struct fib_ode_result {
   double t;                /* time reached */
   unsigned long n_steps, n_rhs, n_jac; /* accepted steps, RHS and Jacobian calls (all drivers) */
   double cpu_s, wall_s;
+  double h;                /* the step the main stepper would try next (fib_ode_resume.h) */
 } fib_ode_result;
 
 /* The GSL stepper type of a name, or NULL. */

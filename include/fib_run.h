@@ -41,6 +41,37 @@ typedef struct fib_fiber_result {
   double lag_rate;       /* LSQ slope of lag(t) at outputs after flip 1 (NaN if < 2) */
 } fib_fiber_result;
 
+/* What a run needs to go on where it stopped (fib_run_get_state,
+ * fib_run_resume; stored in the output file's /fibflow/continuation, README
+ * "Continuing and replaying runs").  Units: d, d/v_m. */
+typedef struct fib_run_state {
+  double t;              /* time of the state */
+  double h;              /* the step the integrator would have tried next */
+  double frame_velocity; /* cx of the co-moving frame: x_lab = x_state + cx t (origin: t = 0) */
+  size_t dim;            /* fib_run_dim */
+  double *y;             /* [dim] the integrated state (see the top of this header) */
+  size_t n_fibers;
+  double *xM0;           /* [n_fibers] x_M at t = 0 (lag_path's origin) */
+  int *side;             /* [n_fibers] last non-zero sign of dx (flip detection) */
+  /* [6 n_fibers] the lag_rate fit, per fiber: samples n, sum s, sum lag, sum s^2,
+   * sum s lag with s = t - t0, and t0 (the first output after flip 1, the
+   * fit's time origin; the sums are 0 before it). */
+  double *lag_fit;
+  unsigned long n_steps, n_rhs, n_jac;
+  double cpu_s, wall_s;
+  /* [n_fibers] flips so far: n_flips, flips and z_mid_flip are read (tau and the
+   * rates are recomputed). */
+  fib_fiber_result *fiber;
+  int owned;             /* 1: made by fib_run_state_alloc (fib_run_state_free frees it) */
+} fib_run_state;
+
+/* A state for dim unknowns and n_fibers fibers, every array zeroed and flip
+ * arrays of capacity n_flips_max[f] (NULL: none); NULL when out of memory. */
+fib_run_state *fib_run_state_alloc(size_t dim, size_t n_fibers, const size_t *n_flips_max);
+
+/* Free a state from fib_run_state_alloc; NULL (or a run's own) does nothing. */
+void fib_run_state_free(fib_run_state *st);
+
 /* Summary of a finished run. */
 typedef struct fib_run_summary {
   int end;               /* FIB_END_* */
@@ -50,6 +81,9 @@ typedef struct fib_run_summary {
   double cpu_s, wall_s;
   size_t n_fibers;
   const fib_fiber_result *fiber; /* [n_fibers] */
+  /* Where the run stopped (the last frame's state), owned by the run; NULL
+   * when it cannot go on (a summary received from elsewhere). */
+  const fib_run_state *state;
 } fib_run_summary;
 
 /* Callbacks of a run (each may be NULL). */
@@ -120,6 +154,19 @@ int fib_run_forces(const fib_run *run, const double *r, double *F);
  * FIB_END_SOLVER_FAILURE when its dense mobility stops being positive definite
  * (checked at most once per dt_out while beads are near both walls). */
 int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t len);
+
+/* Make the next fib_run_execute go on from state st (copied) instead of
+ * starting at t = 0: the state of an earlier run of the same scene (its
+ * run.t_end, run.max_flips and budgets may differ), e.g. read back with
+ * fib_h5_read_state.  Frames are delivered for the output times after st->t
+ * only (the earlier frames are the caller's); flips, counters and the lag
+ * fit go on from st.  With a one-step stepper resumed where it stopped at an
+ * output time with run.output_at = steps the trajectory is the uninterrupted
+ * one bit for bit; otherwise it differs at the level of the tolerances
+ * (fib_ode_opts.resume).  FIB_EINVAL (msg says why) when st does not fit
+ * the run (dimension, fibers, t not below run.t_end, non-finite values),
+ * FIB_ENOMEM. */
+int fib_run_resume(fib_run *run, const fib_run_state *st, char *msg, size_t len);
 
 /* The summary (valid after fib_run_execute, owned by the run). */
 const fib_run_summary *fib_run_get_summary(const fib_run *run);

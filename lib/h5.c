@@ -858,6 +858,10 @@ static int write_parameters(fib_h5 *w, const fib_scene *s, const fib_provenance 
     h5_fail(w, "write parameters/scene_text");
     goto out;
   }
+  if (put_text(g, "scene_input", p ? p->scene_input : NULL) < 0) {
+    h5_fail(w, "write parameters/scene_input");
+    goto out;
+  }
   rc = write_provenance(w, g, p);
 out:
   if (g >= 0) H5Gclose(g);
@@ -1103,6 +1107,51 @@ out:
   return rc;
 }
 
+/* /fibflow/continuation: what fib_run_resume needs (fib_h5.h). */
+static int write_state(fib_h5 *w, hid_t fg, const fib_run_state *st) {
+  int rc = FIB_EIO;
+  hid_t g = -1, d = -1;
+  int32_t *side = malloc((st->n_fibers ? st->n_fibers : 1) * sizeof *side);
+  if (!side) return fib_error_raise(FIB_ENOMEM, w->err, sizeof w->err, "%s: out of memory", w->where);
+  for (size_t f = 0; f < st->n_fibers; f++) side[f] = (int32_t)st->side[f];
+  struct { const char *name, *unit; hid_t ft, mt; const void *v; hsize_t n; } ds[4] = {
+      {"state", "d", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, st->y, st->dim},
+      {"x_M0", "d", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, st->xM0, st->n_fibers},
+      {"event_side", "1", H5T_STD_I32LE, H5T_NATIVE_INT32, side, st->n_fibers},
+      {"lag_fit", "1, d/v_m, d, (d/v_m)^2, d^2/v_m, d/v_m", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+       st->lag_fit, 6 * (hsize_t)st->n_fibers},
+  };
+  if ((g = group_new(w, fg, "continuation")) < 0) {
+    h5_fail(w, "create group fibflow/continuation");
+    goto out;
+  }
+  for (int i = 0; i < 4; i++) {
+    d = dataset_fixed(g, ds[i].name, ds[i].ft, ds[i].mt, ds[i].n, ds[i].v);
+    if (d < 0 || attr_str(d, FIB_H5_UNIT_ATTR, ds[i].unit) < 0) {
+      h5_fail(w, "write fibflow/continuation/%s", ds[i].name);
+      goto out;
+    }
+    H5Dclose(d);
+    d = -1;
+  }
+  if (fib_h5_attr_f64(g, "t", st->t) < 0 || fib_h5_attr_f64(g, "h", st->h) < 0 ||
+      fib_h5_attr_f64(g, "frame_velocity", st->frame_velocity) < 0 ||
+      fib_h5_attr_f64(g, "frame_origin_t", 0.0) < 0 ||
+      fib_h5_attr_i64(g, "n_steps", (long long)st->n_steps) < 0 ||
+      fib_h5_attr_i64(g, "n_rhs", (long long)st->n_rhs) < 0 ||
+      fib_h5_attr_i64(g, "n_jac", (long long)st->n_jac) < 0 ||
+      fib_h5_attr_f64(g, "cpu_s", st->cpu_s) < 0 || fib_h5_attr_f64(g, "wall_s", st->wall_s) < 0) {
+    h5_fail(w, "write fibflow/continuation attributes");
+    goto out;
+  }
+  rc = FIB_SUCCESS;
+out:
+  free(side);
+  if (d >= 0) H5Dclose(d);
+  if (g >= 0) H5Gclose(g);
+  return rc;
+}
+
 int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len) {
   if (!w || !sum)
     return fib_error_raise(FIB_EINVAL, msg, len, "fib_h5_finish: NULL writer or summary");
@@ -1142,6 +1191,9 @@ int fib_h5_finish(fib_h5 *w, const fib_run_summary *sum, char *msg, size_t len) 
   }
   for (size_t k = 0; k < sum->n_fibers; k++)
     if ((rc = write_fiber(w, fibers, k + 1, &sum->fiber[k])) != FIB_SUCCESS) goto out;
+  if (sum->state && sum->state->n_fibers == w->n_fibers &&
+      (rc = write_state(w, g, sum->state)) != FIB_SUCCESS)
+    goto out;
   rc = FIB_EIO;
   /* Relative targets resolve from fibflow/, wherever the run's root is. */
   if (sum->n_fibers > 0 &&
@@ -1189,6 +1241,14 @@ int fib_h5_close(fib_h5 *w, char *msg, size_t len) {
   if (rc != FIB_SUCCESS) copy_msg(msg, len, w->err);
   writer_free(w);
   return rc;
+}
+
+void fib_h5_discard(fib_h5 *w) {
+  if (!w) return;
+  writer_close_handles(w);
+  guard_errno(w->fd, 1);
+  if (w->out) fib_output_discard(w->out, NULL, 0);
+  writer_free(w);
 }
 
 /* ---- verification ------------------------------------------------------------ */

@@ -473,6 +473,11 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
   if (!p || !p->rhs || p->dim == 0 || !(o->t_end > o->t0) || !(o->dt_out > 0.0) ||
       !(o->rtol > 0.0) || !(o->atol > 0.0) || (p->n_events && !p->events))
     return fib_error_raise(FIB_EINVAL, msg, len, "invalid ODE problem or options");
+  const fib_ode_resume *rs = o->resume;
+  if (rs && (!(rs->t >= o->t0 && rs->t < o->t_end) || !(rs->h > 0.0) || !isfinite(rs->h) ||
+             (p->n_events && !rs->side)))
+    return fib_error_raise(FIB_EINVAL, msg, len, "invalid resume point (t = %g, h = %g, t_end = %g)",
+                           rs->t, rs->h, o->t_end);
   gsl_set_error_handler_off(); /* the default handler aborts (ecosystem.md 1.6) */
 
   size_t dim = p->dim, ne = p->n_events;
@@ -502,7 +507,7 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
   w.hist_y = malloc(HIST * dim * sizeof(double));
   gsl_odeiv2_system sys = {wrap_rhs, wrap_jac, dim, &w};
   double span = fmin(o->dt_out, o->t_end - o->t0);
-  double h = o->h0 > 0.0 ? o->h0 : 1e-3 * span;
+  double h = rs ? rs->h : o->h0 > 0.0 ? o->h0 : 1e-3 * span;
   stepper d, ed;
   int d_ok = stepper_alloc(&d, &sys, T, h, o->atol, o->rtol) == FIB_SUCCESS;
   int need_ed = ne != 0;
@@ -529,12 +534,22 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
 
   double tol_ev = o->event_tol > 0.0 ? o->event_tol : 1e-7;
   double wall0 = now_s(CLOCK_MONOTONIC), cpu0 = (double)clock() / CLOCKS_PER_SEC;
-  double t = o->t0;
+  double t = rs ? rs->t : o->t0;
   int end = FIB_END_NONE;
   char *det = res->detail;
   size_t dlen = sizeof res->detail;
   out_clock oclk = {o, hk, 1, fmin(o->t0 + o->dt_out, o->t_end), 0, fib_ode_stepper_implicit(o->stepper),
                     NULL, NULL};
+  if (rs) {
+    /* The first output time after t, computed as an uninterrupted run does. */
+    unsigned long k = (unsigned long)floor((t - o->t0) / o->dt_out);
+    while (k > 1 && o->t0 + (double)(k - 1) * o->dt_out > t) k--;
+    if (k < 1) k = 1;
+    while (o->t0 + (double)k * o->dt_out <= t) k++;
+    oclk.k = k;
+    oclk.t_next = fmin(o->t0 + (double)k * o->dt_out, o->t_end);
+    res->n_steps = rs->n_steps;
+  }
   hist_push(&w, t, y);
   unsigned tiny_steps = 0;
   /* Time of the last frame delivered: the final state is a frame unless it is
@@ -544,9 +559,10 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
 
   if (ne) {
     p->events(t, y, w.g_prev, p->ctx);
-    for (size_t k = 0; k < ne; k++) w.side[k] = sign_of(w.g_prev[k]);
+    for (size_t k = 0; k < ne; k++) w.side[k] = rs ? rs->side[k] : sign_of(w.g_prev[k]);
   }
-  if (hk && hk->on_output) end = hk->on_output(t, y, hk->ctx);
+  /* A resumed integration's state is the stopped run's last frame already. */
+  if (!rs && hk && hk->on_output) end = hk->on_output(t, y, hk->ctx);
 
   while (end == FIB_END_NONE) {
     if (o->interrupt && *o->interrupt) {
@@ -684,8 +700,11 @@ int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_h
   /* The final state is always an output frame. */
   if (t > t_out && hk && hk->on_output) hk->on_output(t, y, hk->ctx);
 
+  if (o->side_out)
+    for (size_t k = 0; k < ne; k++) o->side_out[k] = w.side[k];
   res->end = end;
   res->t = t;
+  res->h = h;
   res->n_rhs = w.n_rhs;
   res->n_jac = w.n_jac;
   res->wall_s = now_s(CLOCK_MONOTONIC) - wall0;

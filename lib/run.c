@@ -44,6 +44,10 @@ struct fib_run {
   size_t *cap;      /* [nf] capacity of the flip arrays */
   lsq *lag;         /* [nf] */
   fib_run_summary sum;
+  fib_run_state state; /* where the run stopped (arrays below; xM0 and fr shared) */
+  double *st_y, *st_lag; /* [dim], [6 nf] */
+  int *side;        /* [nf] event sides at the end (fib_ode_opts.side_out) */
+  fib_run_state *resume; /* set by fib_run_resume, else NULL */
   const fib_run_hooks *hooks;
   unsigned long steps;
   int io_failed;
@@ -83,6 +87,10 @@ void fib_run_free(fib_run *run) {
   free(run->obs);
   free(run->obs_ev);
   free(run->xM0);
+  free(run->st_y);
+  free(run->st_lag);
+  free(run->side);
+  fib_run_state_free(run->resume);
   fib_mobility_free(run->mob);
   fib_scene_free(run->scene);
   free(run);
@@ -166,6 +174,9 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->fr = calloc(run->nf, sizeof *run->fr);
   run->cap = calloc(run->nf, sizeof *run->cap);
   run->lag = calloc(run->nf, sizeof *run->lag);
+  run->st_y = calloc(run->dim, sizeof *run->st_y);
+  run->st_lag = calloc(6 * run->nf, sizeof *run->st_lag);
+  run->side = calloc(run->nf, sizeof *run->side);
   run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
   /* The rung reads its own scene keys (e.g. lub's cutoffs). */
   if (run->mob && (st = fib_mobility_configure(run->mob, s, msg, len))) goto fail_quiet;
@@ -187,7 +198,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     if (!run->Mpd) goto fail;
   }
   if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->qlab || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
-      !run->cap || !run->lag || !run->mob)
+      !run->cap || !run->lag || !run->mob || !run->st_y || !run->st_lag || !run->side)
     goto fail;
   for (size_t f = 0; f < run->nf; f++) {
     const fib_fiber_spec *sp = &s->fiber[f];
@@ -216,6 +227,97 @@ fail_quiet:
 }
 
 int fib_run_planar(const fib_run *run) { return run->planar; }
+
+fib_run_state *fib_run_state_alloc(size_t dim, size_t n_fibers, const size_t *n_flips_max) {
+  fib_run_state *st = calloc(1, sizeof *st);
+  if (!st) return NULL;
+  st->owned = 1;
+  st->dim = dim;
+  st->n_fibers = n_fibers;
+  st->y = calloc(dim ? dim : 1, sizeof *st->y);
+  st->xM0 = calloc(n_fibers ? n_fibers : 1, sizeof *st->xM0);
+  st->side = calloc(n_fibers ? n_fibers : 1, sizeof *st->side);
+  st->lag_fit = calloc(6 * (n_fibers ? n_fibers : 1), sizeof *st->lag_fit);
+  st->fiber = calloc(n_fibers ? n_fibers : 1, sizeof *st->fiber);
+  int ok = st->y && st->xM0 && st->side && st->lag_fit && st->fiber;
+  for (size_t f = 0; ok && f < n_fibers; f++) {
+    size_t m = n_flips_max ? n_flips_max[f] : 0;
+    st->fiber[f].flips = calloc(m ? m : 1, sizeof(double));
+    st->fiber[f].z_mid_flip = calloc(m ? m : 1, sizeof(double));
+    ok = st->fiber[f].flips && st->fiber[f].z_mid_flip;
+  }
+  if (!ok) {
+    fib_run_state_free(st);
+    return NULL;
+  }
+  return st;
+}
+
+void fib_run_state_free(fib_run_state *st) {
+  if (!st || !st->owned) return;
+  if (st->fiber)
+    for (size_t f = 0; f < st->n_fibers; f++) {
+      free(st->fiber[f].flips);
+      free(st->fiber[f].z_mid_flip);
+      free(st->fiber[f].tau);
+      free(st->fiber[f].dz_mid);
+    }
+  free(st->fiber);
+  free(st->y);
+  free(st->xM0);
+  free(st->side);
+  free(st->lag_fit);
+  free(st);
+}
+
+int fib_run_resume(fib_run *run, const fib_run_state *st, char *msg, size_t len) {
+  if (!run || !st || !st->y || !st->xM0 || !st->side || !st->lag_fit || !st->fiber)
+    return fib_error_raise(FIB_EINVAL, msg, len, "fib_run_resume: NULL run or state");
+  if (st->dim != run->dim || st->n_fibers != run->nf)
+    return fib_error_raise(FIB_EINVAL, msg, len,
+                           "the state has %zu unknowns and %zu fibers, the scene's run %zu and %zu%s",
+                           st->dim, st->n_fibers, run->dim, run->nf,
+                           st->dim != run->dim && st->n_fibers == run->nf ? " (model.planar or fiber.N differ)" : "");
+  if (!(st->t >= 0.0 && st->t < run->scene->t_end))
+    return fib_error_raise(FIB_EINVAL, msg, len, "run.t_end = %.9g: not beyond the state's t = %.9g",
+                           run->scene->t_end, st->t);
+  int ok = isfinite(st->h) && st->h > 0.0 && isfinite(st->frame_velocity);
+  for (size_t i = 0; ok && i < st->dim; i++) ok = isfinite(st->y[i]);
+  if (!ok) return fib_error_raise(FIB_EINVAL, msg, len, "the state at t = %.9g is not finite", st->t);
+  size_t *nmax = calloc(run->nf, sizeof *nmax);
+  if (!nmax) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the state");
+  for (size_t f = 0; f < run->nf; f++) nmax[f] = st->fiber[f].n_flips;
+  fib_run_state *c = fib_run_state_alloc(run->dim, run->nf, nmax);
+  free(nmax);
+  if (!c) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the state");
+  c->t = st->t;
+  c->h = st->h;
+  c->frame_velocity = st->frame_velocity;
+  memcpy(c->y, st->y, run->dim * sizeof *c->y);
+  memcpy(c->xM0, st->xM0, run->nf * sizeof *c->xM0);
+  memcpy(c->side, st->side, run->nf * sizeof *c->side);
+  memcpy(c->lag_fit, st->lag_fit, 6 * run->nf * sizeof *c->lag_fit);
+  c->n_steps = st->n_steps;
+  c->n_rhs = st->n_rhs;
+  c->n_jac = st->n_jac;
+  c->cpu_s = st->cpu_s;
+  c->wall_s = st->wall_s;
+  for (size_t f = 0; f < run->nf; f++) {
+    size_t n = st->fiber[f].n_flips;
+    if (n && (!st->fiber[f].flips || !st->fiber[f].z_mid_flip)) {
+      fib_run_state_free(c);
+      return fib_error_raise(FIB_EINVAL, msg, len, "fib_run_resume: fiber %zu: no flip times", f + 1);
+    }
+    c->fiber[f].n_flips = n;
+    if (n) {
+      memcpy(c->fiber[f].flips, st->fiber[f].flips, n * sizeof(double));
+      memcpy(c->fiber[f].z_mid_flip, st->fiber[f].z_mid_flip, n * sizeof(double));
+    }
+  }
+  fib_run_state_free(run->resume);
+  run->resume = c;
+  return FIB_SUCCESS;
+}
 
 /* Full positions of a state in the co-moving frame (what the RHS needs: every
  * rung and flow is invariant under translations along x): y itself, or
@@ -597,19 +699,55 @@ static int finish_fiber(fib_run *run, size_t f) {
   return FIB_SUCCESS;
 }
 
+/* Take over a resumed state: frame, origins, flips and the lag fit. */
+static int take_resume(fib_run *run, double *y, fib_ode_resume *rs) {
+  const fib_run_state *st = run->resume;
+  memcpy(y, st->y, run->dim * sizeof *y);
+  run->cx = st->frame_velocity;
+  memcpy(run->xM0, st->xM0, run->nf * sizeof *run->xM0);
+  for (size_t f = 0; f < run->nf; f++) {
+    const double *L = st->lag_fit + 6 * f;
+    run->lag[f] = (lsq){L[0], L[1], L[2], L[3], L[4], L[5]};
+    fib_fiber_result *r = &run->fr[f];
+    size_t n = st->fiber[f].n_flips, cap = n > 16 ? n : 16;
+    double *a = realloc(r->flips, cap * sizeof *a);
+    if (a) r->flips = a;
+    double *b = realloc(r->z_mid_flip, cap * sizeof *b);
+    if (b) r->z_mid_flip = b;
+    if (!a || !b) return FIB_ENOMEM;
+    run->cap[f] = cap;
+    r->n_flips = n;
+    if (n) {
+      memcpy(r->flips, st->fiber[f].flips, n * sizeof *a);
+      memcpy(r->z_mid_flip, st->fiber[f].z_mid_flip, n * sizeof *b);
+    }
+  }
+  run->steps = st->n_steps;
+  *rs = (fib_ode_resume){st->t, st->h, st->n_steps, st->side};
+  return FIB_SUCCESS;
+}
+
 int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t len) {
   const fib_scene *s = run->scene;
   double *y = malloc(run->dim * sizeof *y);
   if (!y) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the state");
-  fib_run_initial_state(run, y);
-  const double *r0 = positions(run, y, run->r3h);
-  for (size_t f = 0; f < run->nf; f++) {
-    double c[3];
-    centroid(run, f, r0, c);
-    run->xM0[f] = c[0];
+  fib_ode_resume rs;
+  run->steps = 0;
+  if (run->resume) {
+    if (take_resume(run, y, &rs)) {
+      free(y);
+      return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the flips");
+    }
+  } else {
+    fib_run_initial_state(run, y);
+    const double *r0 = positions(run, y, run->r3h);
+    for (size_t f = 0; f < run->nf; f++) {
+      double c[3];
+      centroid(run, f, r0, c);
+      run->xM0[f] = c[0];
+    }
   }
   run->hooks = hooks;
-  run->steps = 0;
   fib_ode_problem p = {run->dim, ode_rhs, run->jac_frozen ? ode_jac : NULL, run->nf, ode_events, run, 1};
   fib_ode_opts o;
   memset(&o, 0, sizeof o);
@@ -624,11 +762,41 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
   o.event_tol = 1e-7; /* flips to 1e-6 in time, with margin (physics.md 6) */
   o.interrupt = hooks ? hooks->interrupt : NULL;
   o.interpolate = strcmp(s->output_at, "interpolate") == 0;
+  o.resume = run->resume ? &rs : NULL;
+  o.side_out = run->side;
   fib_ode_hooks oh = {on_output, on_event, on_step, run};
   fib_ode_result res;
   int st = fib_ode_run(&p, &o, &oh, y, &res, msg, len);
+  if (st) {
+    free(y);
+    return st;
+  }
+  /* Where it stopped, for a later fib_run_resume. */
+  const fib_run_state *prev = run->resume;
+  fib_run_state *ns = &run->state;
+  ns->t = res.t;
+  ns->h = res.h;
+  ns->frame_velocity = run->cx;
+  ns->dim = run->dim;
+  ns->y = run->st_y;
+  memcpy(ns->y, y, run->dim * sizeof *y);
   free(y);
-  if (st) return st;
+  ns->n_fibers = run->nf;
+  ns->xM0 = run->xM0;
+  ns->side = run->side;
+  ns->lag_fit = run->st_lag;
+  for (size_t f = 0; f < run->nf; f++) {
+    const lsq *L = &run->lag[f];
+    double *o6 = run->st_lag + 6 * f;
+    o6[0] = L->n, o6[1] = L->sx, o6[2] = L->sy, o6[3] = L->sxx, o6[4] = L->sxy, o6[5] = L->x0;
+  }
+  ns->fiber = run->fr;
+  ns->owned = 0;
+  ns->n_steps = res.n_steps; /* counted on from the resumed state's */
+  ns->n_rhs = res.n_rhs + (prev ? prev->n_rhs : 0);
+  ns->n_jac = res.n_jac + (prev ? prev->n_jac : 0);
+  ns->cpu_s = res.cpu_s + (prev ? prev->cpu_s : 0.0);
+  ns->wall_s = res.wall_s + (prev ? prev->wall_s : 0.0);
   fib_run_summary *sum = &run->sum;
   sum->end = res.end;
   memcpy(sum->detail, res.detail, sizeof sum->detail);
@@ -636,13 +804,14 @@ int fib_run_execute(fib_run *run, const fib_run_hooks *hooks, char *msg, size_t 
     snprintf(sum->detail, sizeof sum->detail, "every fiber flipped run.max_flips = %ld times by t = %.9g",
              s->max_flips, res.t);
   sum->t_final = res.t;
-  sum->n_steps = res.n_steps;
-  sum->n_rhs = res.n_rhs;
-  sum->n_jac = res.n_jac;
-  sum->cpu_s = res.cpu_s;
-  sum->wall_s = res.wall_s;
+  sum->n_steps = ns->n_steps;
+  sum->n_rhs = ns->n_rhs;
+  sum->n_jac = ns->n_jac;
+  sum->cpu_s = ns->cpu_s;
+  sum->wall_s = ns->wall_s;
   sum->n_fibers = run->nf;
   sum->fiber = run->fr;
+  sum->state = ns;
   for (size_t f = 0; f < run->nf; f++)
     if (finish_fiber(run, f)) return fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for the summary");
   if (run->io_failed) return fib_error_raise(FIB_EIO, msg, len, "writing an output frame failed at t = %.9g", res.t);
