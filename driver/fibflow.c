@@ -477,21 +477,22 @@ static int continue_or_replay(const options *o, const char *command_line) {
   scene_ini *ini = NULL;
   fib_run_state *state = NULL;
   int sweep = H5Lexists(file, "runs", H5P_DEFAULT) > 0;
-  if (sweep && !o->run_id) {
-    code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: a fibflow-sweep file: say which run with --run ID (its /runs)",
-                      opt, q);
-    goto out;
-  }
   if (sweep && o->cont) {
     code = driver_say(EXIT_BAD_INPUT, "fibflow: --continue %s: a fibflow-sweep file: sweep runs cannot be continued "
                       "(replay one with --replay %s --run ID)", q, q);
+    goto out;
+  }
+  if (sweep && !o->run_id) {
+    code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: a fibflow-sweep file: say which run with --run ID (its /runs)",
+                      opt, q);
     goto out;
   }
   if (!sweep && o->run_id) {
     code = driver_say(EXIT_BAD_INPUT, "fibflow: --run %s: %s is a single run's file, not a sweep's", o->run_id, q);
     goto out;
   }
-  snprintf(path, sizeof path, sweep ? "/runs/%.40s" : "/", o->run_id);
+  if (sweep) snprintf(path, sizeof path, "/runs/%.40s", o->run_id);
+  else snprintf(path, sizeof path, "/");
   if (sweep && (strlen(o->run_id) > 40 || strchr(o->run_id, '/') || H5Lexists(file, path, H5P_DEFAULT) <= 0)) {
     code = driver_say(EXIT_BAD_INPUT, "fibflow: --run %s: no run /runs/%s in %s", o->run_id, o->run_id, q);
     goto out;

@@ -12,7 +12,9 @@ filters and values (NaN equals NaN) -- everything except the attributes cpu_s an
 wall_s, the column /summary/cpu_s and the groups parameters/provenance, which
 hold timings, host and command line (physics.md section 7).  --single also
 ignores what only a sweep run has: /parameters scene_text, output.file and
-equivalent.*, and the run group's complete attribute.  Exit 0 when equal; else
+equivalent.*, and the run group's complete attribute, and what only a fibflow
+file has: /parameters scene_input (the input as given) and
+/fibflow/continuation (a sweep run's state stays on its worker).  Exit 0 when equal; else
 the differences (at most 20) on stdout and exit 1.
 """
 import sys
@@ -44,7 +46,7 @@ class Compare:
         ignore = set(TIMING)
         names_a, names_b = set(a.attrs.keys()), set(b.attrs.keys())
         if self.single:
-            extra = {"scene_text", "output.file"} if is_params else set()
+            extra = {"scene_text", "scene_input", "output.file"} if is_params else set()
             extra |= {"complete"} if is_root else set()
             names_a = {n for n in names_a if n not in extra and not n.startswith("equivalent.")}
             names_b = {n for n in names_b if n not in extra and not n.startswith("equivalent.")}
@@ -72,6 +74,9 @@ class Compare:
     def group(self, path, a, b, is_root=False):
         self.attrs(path, a, b, path.endswith("/parameters"), is_root)
         ka, kb = set(a.keys()), set(b.keys())
+        if self.single and path.endswith("/fibflow"):
+            ka.discard("continuation")
+            kb.discard("continuation")
         if ka != kb:
             self.diff(path, f"members differ: only in A {sorted(ka - kb)}, only in B {sorted(kb - ka)}")
         for n in sorted(ka & kb):
