@@ -1,4 +1,5 @@
 /* sweep.c -- sweep files: [sweep] and [sweep.zip] expanded into runs (sweep.h). */
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -277,7 +278,25 @@ char *sweep_resolved_text(const fib_scene *s) {
     if (fib_scene_value_at(s, i, &v) != FIB_SUCCESS || strcmp(v.key, "output.file") == 0)
       continue;
     char val[FIB_PATH_MAX + 32];
-    if (v.kind == FIB_VALUE_INT) snprintf(val, sizeof val, "%ld", v.i);
+    size_t kl = strlen(v.key);
+    if (kl >= 8 && strcmp(v.key + kl - 8, ".initial") == 0) {
+      /* fiber.initial names a file: the id hashes its beads, not its name
+       * (and a straight fiber, "none", adds nothing, so ids of scenes
+       * without the key are those they always were). */
+      if (strcmp(v.s, "none") == 0) continue;
+      size_t f = 0;
+      if (strncmp(v.key, "fiber.", 6) == 0 && isdigit((unsigned char)v.key[6])) f = (size_t)atol(v.key + 6) - 1;
+      const fib_fiber_spec *fs = f < s->n_fibers ? &s->fiber[f] : NULL;
+      uint64_t h = SWEEP_FNV_OFFSET;
+      for (long b = 0; fs && fs->init_r && b < 3 * fs->N; b++) {
+        char num[40];
+        int k = snprintf(num, sizeof num, "%.17g\n", fs->init_r[b]);
+        h = sweep_fnv1a(h, num, (size_t)k);
+      }
+      char hex[SWEEP_ID_LEN];
+      sweep_hex(h, hex);
+      snprintf(val, sizeof val, "beads:%s", hex);
+    } else if (v.kind == FIB_VALUE_INT) snprintf(val, sizeof val, "%ld", v.i);
     else if (v.kind == FIB_VALUE_REAL) snprintf(val, sizeof val, "%.17g", v.x);
     else
       snprintf(val, sizeof val, "%s",

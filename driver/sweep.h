@@ -19,7 +19,10 @@
  *
  * A run's id is the 64-bit FNV-1a hash of its resolved parameters (every key of
  * fib_scene_value_at except output.file, "key=value\n", reals as %.17g,
- * model.rung as resolved), printed as 16 lowercase hex digits: the same on
+ * model.rung as resolved; fiber.initial as "beads:" and the FNV-1a of the
+ * beads read from the file, %.17g one number a line, so the id follows the
+ * file's content and not its name, and left out when "none"), printed as 16
+ * lowercase hex digits: the same on
  * every rank, every run of the program and whatever the dispatch order.  Two
  * runs that resolve to the same scene are an error (the id names the scene).
  *

@@ -35,7 +35,12 @@ typedef struct fib_fiber_spec {
   double k, l0, A_bend;   /* stretching f0/d, rest bond d, bending f0 d^2 */
   double x0, y0, z0;      /* centre of the initial straight fiber, d */
   double tilt, azimuth;   /* rad: axis above x in the x-z plane; rotation about z */
+  char initial[FIB_PATH_MAX]; /* fiber.initial: "none" or the file of the initial beads */
   unsigned long set_mask; /* bit i set: key i of the fiber table given explicitly */
+  /* [3 N] the beads read from `initial` by fib_scene_validate (lab frame, d),
+   * owned by the scene; NULL for a straight fiber (initial = none).  Then
+   * x0, y0, z0, tilt and azimuth are not used. */
+  double *init_r;
 } fib_fiber_spec;
 
 typedef struct fib_scene {
@@ -169,9 +174,27 @@ int fib_scene_is_planar(const fib_scene *s);
 size_t fib_scene_beads(const fib_scene *s);
 size_t fib_scene_first_bead(const fib_scene *s, size_t f);
 
-/* Initial straight positions of all beads, r[3 * fib_scene_beads(s)]:
- * bead i (1..N) of a fiber at centre + s_i (cos tilt cos az, cos tilt sin az,
- * sin tilt), s_i = (i - (N+1)/2) l0. */
+/* Initial positions of all beads, r[3 * fib_scene_beads(s)]: those read from
+ * fiber.initial (after fib_scene_validate), else the straight fiber, bead i
+ * (1..N) at centre + s_i (cos tilt cos az, cos tilt sin az, sin tilt),
+ * s_i = (i - (N+1)/2) l0. */
 void fib_scene_initial_positions(const fib_scene *s, double *r);
+
+/* Read the initial beads of fiber `fiber` (0-based) from `spec`, the value of
+ * fiber.initial (README "Scene keys"):
+ *   FILE.h5 or FILE.h5:FRAME  a fibflow output (H5MD): frame FRAME (0-based;
+ *       negative counts from the end; default the last) of
+ *       /particles/fiber/position; a file with one fiber gives its beads to
+ *       every fiber that names it, a file with several gives fiber K its
+ *       fiber K;
+ *   any other FILE            text, one bead per line: "x y z" (three
+ *       decimal numbers, d, blanks or tabs between), '#' starts a comment,
+ *       blank lines are skipped; at least 2 beads.
+ * *r (malloc'd, [3 *n], the caller frees) and *n on success.  Statuses:
+ * FIB_EIO (cannot read), FIB_EVALUE (malformed: msg names the line and its
+ * text, or the frame), FIB_ERANGE (a frame out of range, too few or too many
+ * beads, consecutive beads at one place), FIB_ENOMEM.  msg is the reason
+ * alone (the caller names the key). */
+int fib_scene_read_beads(const char *spec, size_t fiber, double **r, size_t *n, char *msg, size_t len);
 
 #endif

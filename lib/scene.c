@@ -109,6 +109,9 @@ static const word_set JACOBIANS = {"Jacobian", jacobian_known, jacobian_at};
     "axis angle above x in the x-z plane (positive lifts the last bead)")                 \
   F("azimuth", FIB_VALUE_REAL, azimuth, 0, 0, 0, "0", "finite", "rad",                    \
     "rotation of the axis about z")                                                       \
+  F("initial", FIB_VALUE_WORD, initial, 0, 0, 0, "none",                                   \
+    "none or a readable file of fiber.N beads", "",                                        \
+    "initial beads: none (the straight fiber of x0 ... azimuth), FILE.h5[:FRAME] (a frame of a fibflow output) or a text file of \"x y z\" lines") \
   S("channel", "h", FIB_VALUE_REAL, h, R_GT, 2, 0, NULL, "50", "> 2", "d",                \
     "channel width; walls at z = 0 and z = h")                                            \
   S("channel", "walls", FIB_VALUE_INT, walls, R_GE | R_LE, 0, 2, NULL, "2",               \
@@ -429,6 +432,7 @@ fib_scene *fib_scene_alloc(void) {
 
 void fib_scene_free(fib_scene *s) {
   if (!s) return;
+  for (size_t f = 0; s->fiber && f < s->n_fibers; f++) free(s->fiber[f].init_r);
   free(s->fiber);
   free(s);
 }
@@ -444,6 +448,16 @@ fib_scene *fib_scene_clone(const fib_scene *s) {
     return NULL;
   }
   memcpy(c->fiber, s->fiber, s->n_fibers * sizeof *c->fiber);
+  for (size_t f = 0; f < s->n_fibers; f++) c->fiber[f].init_r = NULL;
+  for (size_t f = 0; f < s->n_fibers; f++) {
+    if (!s->fiber[f].init_r) continue;
+    size_t n = 3 * (size_t)s->fiber[f].N;
+    if (!(c->fiber[f].init_r = malloc(n * sizeof(double)))) {
+      fib_scene_free(c);
+      return NULL;
+    }
+    memcpy(c->fiber[f].init_r, s->fiber[f].init_r, n * sizeof(double));
+  }
   return c;
 }
 
@@ -548,6 +562,7 @@ int fib_scene_set(fib_scene *s, const char *key, const char *value, char *msg, s
     for (size_t g = s->n_fibers; g <= (size_t)f; g++) {
       s->fiber[g] = s->fiber[0];
       s->fiber[g].set_mask = 0;
+      s->fiber[g].init_r = NULL; /* validate reads fiber g's own */
     }
     s->n_fibers = (size_t)f + 1;
   }
@@ -610,6 +625,10 @@ size_t fib_scene_first_bead(const fib_scene *s, size_t f) {
 static double trig_clean(double v) { return fabs(v) < 1e-15 ? 0.0 : v; }
 
 static void bead_position(const fib_fiber_spec *fs, long i, double r[3]) {
+  if (fs->init_r) {
+    memcpy(r, fs->init_r + 3 * i, 3 * sizeof *r);
+    return;
+  }
   double si = ((double)i - 0.5 * (double)(fs->N - 1)) * fs->l0;
   double ct = trig_clean(cos(fs->tilt)), st = trig_clean(sin(fs->tilt));
   double ca = trig_clean(cos(fs->azimuth)), sa = trig_clean(sin(fs->azimuth));
@@ -626,6 +645,15 @@ void fib_scene_initial_positions(const fib_scene *s, double *r) {
 
 /* Axis-aligned box of a straight fiber's bead centres (end beads are extreme). */
 static void fiber_box(const fib_fiber_spec *fs, double lo[3], double hi[3]) {
+  if (fs->init_r) { /* beads from a file: any shape */
+    for (int c = 0; c < 3; c++) lo[c] = hi[c] = fs->init_r[c];
+    for (long i = 1; i < fs->N; i++)
+      for (int c = 0; c < 3; c++) {
+        lo[c] = fmin(lo[c], fs->init_r[3 * i + c]);
+        hi[c] = fmax(hi[c], fs->init_r[3 * i + c]);
+      }
+    return;
+  }
   double a[3], b[3];
   bead_position(fs, 0, a);
   bead_position(fs, fs->N - 1, b);
@@ -639,6 +667,7 @@ static void fiber_box(const fib_fiber_spec *fs, double lo[3], double hi[3]) {
  * (z0 first), else its z0. */
 static size_t placement_row(const fib_fiber_spec *fs) {
   static const char *const order[] = {"z0", "x0", "y0"};
+  if (fs->init_r) return row_of("fiber", "initial");
   for (size_t j = 0; j < 3; j++) {
     size_t b = row_of("fiber", order[j]);
     if (fs->set_mask & (1ul << b)) return b;
@@ -667,6 +696,7 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
     const key_row *r = &rows[b];
     const void *v = cfield(s, r, g);
     if (r->kind == FIB_VALUE_INT) snprintf(sv, sizeof sv, "%ld", *(const long *)v);
+    else if (r->kind == FIB_VALUE_WORD) show((const char *)v, sv, sizeof sv);
     else snprintf(sv, sizeof sv, "%.15g", *(const double *)v);
     return invalid(FIB_EKEY, fiber_key(g, b, key, sizeof key), bad_key, klen, msg, len,
                    "%s = %s: fiber %zu is given but fiber %zu is not (number further fibers "
@@ -689,6 +719,29 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
     return invalid(FIB_ENAME, "run.stepper", bad_key, klen, msg, len,
                    "run.stepper = \"%s\": unknown stepper (known: %s)", s->stepper,
                    list_words(&STEPPERS, known, sizeof known));
+  }
+
+  /* fiber.initial: read each fiber's beads (again: the key or N may have
+   * changed since the last validation); their count must be fiber.N. */
+  for (size_t f = 0; f < s->n_fibers; f++) {
+    fib_fiber_spec *fs = &s->fiber[f];
+    free(fs->init_r);
+    fs->init_r = NULL;
+    if (strcmp(fs->initial, "none") == 0) continue;
+    char why[600], sv[80];
+    double *r = NULL;
+    size_t n = 0;
+    fiber_key(f, row_of("fiber", "initial"), key, sizeof key);
+    int st = fib_scene_read_beads(fs->initial, f, &r, &n, why, sizeof why);
+    if (st)
+      return invalid(st, key, bad_key, klen, msg, len, "%s = %s: %s", key, show(fs->initial, sv, sizeof sv), why);
+    if (n != (size_t)fs->N) {
+      free(r);
+      return invalid(FIB_ERANGE, key, bad_key, klen, msg, len,
+                     "%s = %s: the file has %zu beads, fiber %zu has %ld (fiber.N must match: give N = %zu)",
+                     key, show(fs->initial, sv, sizeof sv), n, f + 1, fs->N, n);
+    }
+    fs->init_r = r;
   }
 
   /* Finite inputs can still place beads at infinity (l0 = 1e308, N = 20). */
@@ -715,6 +768,13 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
         double r[3];
         bead_position(fs, i, r);
         if (r[2] >= zlo && r[2] <= zhi) continue;
+        if (fs->init_r) {
+          char sv[80];
+          fiber_key(f, row_of("fiber", "initial"), key, sizeof key);
+          return invalid(FIB_EGEOMETRY, key, bad_key, klen, msg, len,
+                         "%s = %s: bead %ld of fiber %zu at z = %.15g is outside [a, h - a] = [%g, %.15g]",
+                         key, show(fs->initial, sv, sizeof sv), i + 1, f + 1, r[2], zlo, zhi);
+        }
         int centre_out = !(fs->z0 >= zlo && fs->z0 <= zhi);
         size_t b = row_of("fiber", centre_out ? "z0" : "tilt");
         double v = centre_out ? fs->z0 : fs->tilt;
@@ -754,6 +814,13 @@ int fib_scene_validate(fib_scene *s, char *bad_key, size_t klen, char *msg, size
           if (d >= 2 * a) continue;
           size_t b = placement_row(&s->fiber[g]);
           fiber_key(g, b, key, sizeof key);
+          if (s->fiber[g].init_r) {
+            char sv[80];
+            return invalid(FIB_EGEOMETRY, key, bad_key, klen, msg, len,
+                           "%s = %s: initial fibers overlap: bead %ld of fiber %zu and bead %ld of fiber %zu "
+                           "are %.6g apart (< 2a = %g)",
+                           key, show(s->fiber[g].initial, sv, sizeof sv), i + 1, g + 1, j + 1, f + 1, d, 2 * a);
+          }
           return invalid(FIB_EGEOMETRY, key, bad_key, klen, msg, len,
                          "%s = %.15g: initial fibers overlap: bead %ld of fiber %zu and bead "
                          "%ld of fiber %zu are %.6g apart (< 2a = %g)",
