@@ -124,11 +124,24 @@ static void write_frames(fib_h5 *w, size_t n) {
   }
 }
 
+/* The continuation state of the standard file: distinct, exact values. */
+#define DIM0 16
+static double state_y[DIM0], state_xM0[NF] = {1.5, -2.0}, state_lag[6 * NF];
+static int state_side[NF] = {1, -1};
+static fib_run_state state0 = {.t = 31.0, .h = 0.75, .frame_velocity = 0.3125, .dim = DIM0, .y = state_y,
+                               .n_fibers = NF, .xM0 = state_xM0, .side = state_side, .lag_fit = state_lag,
+                               .n_steps = 1234, .n_rhs = 5678, .n_jac = 9, .cpu_s = 1.0, .wall_s = 1.25};
+static void fill_state(void) {
+  for (int i = 0; i < DIM0; i++) state_y[i] = 0.5 * i - 1.0;
+  for (int i = 0; i < 6 * NF; i++) state_lag[i] = 0.25 * i;
+}
+
 /* Summary: fiber 1 flipped 3 times, fiber 2 never (empty datasets). */
 static double flips1[] = {10.5, 20.25, 31.0}, zflip1[] = {15.0, 15.125, 15.375},
               tau1[] = {9.75, 10.75}, dz1[] = {0.125, 0.25};
 
 static fib_run_summary make_summary(fib_fiber_result res[2], double cpu) {
+  fill_state();
   res[0] = (fib_fiber_result){.n_flips = 3, .flips = flips1, .z_mid_flip = zflip1,
                               .tau = tau1, .dz_mid = dz1, .dz_per_tau = 0.25,
                               .migration_rate = 0.0125, .lag_rate = NAN};
@@ -136,14 +149,15 @@ static fib_run_summary make_summary(fib_fiber_result res[2], double cpu) {
                               .lag_rate = -0.5};
   fib_run_summary sum = {.end = FIB_END_MAX_FLIPS, .t_final = 31.0, .n_steps = 1234,
                          .n_rhs = 5678, .n_jac = 9, .cpu_s = cpu, .wall_s = cpu + 0.25,
-                         .n_fibers = 2, .fiber = res};
+                         .n_fibers = 2, .fiber = res, .state = &state0};
   snprintf(sum.detail, sizeof sum.detail, "fiber 1 reached run.max_flips = 3 at t = 31");
   return sum;
 }
 
 static const fib_provenance prov = {
     .command_line = "fibflow --set run.max_flips=3 -o run.h5",
-    .scene_text = "[fiber]\nN = 3\n# second fiber\n[fiber.2]\nN = 4\n--set run.max_flips=3\n"};
+    .scene_text = "[fiber]\nN = 3\n\n[fiber.2]\nN = 4\n\n[run]\nmax_flips = 3\n",
+    .scene_input = "[fiber]\nN = 3\n# second fiber\n[fiber.2]\nN = 4\n--set run.max_flips=3\n"};
 
 #define N_FRAMES 150 /* crosses two 64-frame chunk boundaries */
 
@@ -548,14 +562,14 @@ static void ck_run_tree(hid_t f, const char *prefix, const fib_scene *s, size_t 
     }
   }
 
-  /* /parameters: one attribute per resolved key, plus scene_text */
+  /* /parameters: one attribute per resolved key, plus scene_text and scene_input */
   P(p, sizeof p, prefix, "parameters");
   ck_links(f, p, 1);
   {
     size_t n = fib_scene_value_count(s);
     int seen_N = 0, seen_rung = 0;
     ck_assert_uint_gt(n, 0);
-    ck_attr_count(f, p, (int)n + 1);
+    ck_attr_count(f, p, (int)n + 2);
     for (size_t i = 0; i < n; i++) {
       fib_scene_value v;
       ck_assert_int_eq(fib_scene_value_at(s, i, &v), FIB_SUCCESS);
@@ -584,6 +598,7 @@ static void ck_run_tree(hid_t f, const char *prefix, const fib_scene *s, size_t 
     }
     ck_assert_msg(seen_N && seen_rung, "fiber.N or model.rung missing from the scene values");
     ck_attr_str(f, p, "scene_text", prov.scene_text);
+    ck_attr_str(f, p, "scene_input", prov.scene_input);
   }
   P(p, sizeof p, prefix, "parameters/provenance");
   ck_links(f, p, 0);
@@ -618,7 +633,7 @@ static void ck_run_tree(hid_t f, const char *prefix, const fib_scene *s, size_t 
     ck_attr_str(f, p, "status", "running");
     return;
   }
-  ck_links(f, p, 3);
+  ck_links(f, p, 4);
   ck_attr_count(f, p, 8);
   ck_attr_str(f, p, "status", "max-flips");
   ck_attr_str(f, p, "status_detail", "fiber 1 reached run.max_flips = 3 at t = 31");
@@ -628,6 +643,44 @@ static void ck_run_tree(hid_t f, const char *prefix, const fib_scene *s, size_t 
   ck_assert_int_eq(ck_attr_int(f, p, "n_jac", 8), 9);
   ck_assert(ck_attr_f64(f, p, "cpu_s") > 0);
   ck_assert(ck_attr_f64(f, p, "wall_s") > 0);
+  /* /fibflow/continuation: the state for fib_run_resume */
+  P(p, sizeof p, prefix, "fibflow/continuation");
+  ck_links(f, p, 4);
+  ck_group_untimed(f, p);
+  ck_attr_count(f, p, 9);
+  ck_assert(ck_attr_f64(f, p, "t") == 31.0);
+  ck_assert(ck_attr_f64(f, p, "h") == 0.75);
+  ck_assert(ck_attr_f64(f, p, "frame_velocity") == 0.3125);
+  ck_assert(ck_attr_f64(f, p, "frame_origin_t") == 0.0);
+  ck_assert_int_eq(ck_attr_int(f, p, "n_steps", 8), 1234);
+  ck_assert_int_eq(ck_attr_int(f, p, "n_rhs", 8), 5678);
+  ck_assert_int_eq(ck_attr_int(f, p, "n_jac", 8), 9);
+  ck_assert(ck_attr_f64(f, p, "cpu_s") == 1.0);
+  ck_assert(ck_attr_f64(f, p, "wall_s") == 1.25);
+  {
+    const hsize_t dd[1] = {DIM0}, dn[1] = {NF}, dl[1] = {6 * NF};
+    double v[6 * NF > DIM0 ? 6 * NF : DIM0];
+    int32_t side[NF];
+    P(p, sizeof p, prefix, "fibflow/continuation/state");
+    ck_dset(f, p, H5T_FLOAT, 8, 1, dd);
+    ck_attr_str(f, p, FIB_H5_UNIT_ATTR, "d");
+    read_dset(f, p, H5T_NATIVE_DOUBLE, v);
+    for (int i = 0; i < DIM0; i++) ck_assert(v[i] == state_y[i]);
+    P(p, sizeof p, prefix, "fibflow/continuation/x_M0");
+    ck_dset(f, p, H5T_FLOAT, 8, 1, dn);
+    ck_attr_str(f, p, FIB_H5_UNIT_ATTR, "d");
+    read_dset(f, p, H5T_NATIVE_DOUBLE, v);
+    ck_assert(v[0] == 1.5 && v[1] == -2.0);
+    P(p, sizeof p, prefix, "fibflow/continuation/event_side");
+    ck_dset(f, p, H5T_INTEGER, 4, 1, dn);
+    ck_attr_str(f, p, FIB_H5_UNIT_ATTR, "1");
+    read_dset(f, p, H5T_NATIVE_INT32, side);
+    ck_assert(side[0] == 1 && side[1] == -1);
+    P(p, sizeof p, prefix, "fibflow/continuation/lag_fit");
+    ck_dset(f, p, H5T_FLOAT, 8, 1, dl);
+    read_dset(f, p, H5T_NATIVE_DOUBLE, v);
+    for (int i = 0; i < 6 * NF; i++) ck_assert(v[i] == state_lag[i]);
+  }
   P(p, sizeof p, prefix, "fibflow/fibers");
   ck_links(f, p, NF);
   ck_group_untimed(f, p);

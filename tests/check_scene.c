@@ -80,7 +80,7 @@ END_TEST
 START_TEST(test_key_table) {
   static const char *const want[] = {
       "fiber.N", "fiber.k", "fiber.l0", "fiber.A", "fiber.x0", "fiber.y0", "fiber.z0",
-      "fiber.tilt", "fiber.azimuth", "channel.h", "channel.walls", "channel.repulsion",
+      "fiber.tilt", "fiber.azimuth", "fiber.initial", "channel.h", "channel.walls", "channel.repulsion",
       "channel.repulsion_range", "flow.type", "flow.vm",
       "flow.shear_rate", "model.rung", "model.planar", "model.lub_cutoff", "model.lub_wall_cutoff", "run.t_end", "run.dt_out",
       "run.output_at", "run.stepper", "run.jacobian", "run.rtol", "run.atol", "run.max_flips", "run.max_steps",
@@ -665,7 +665,7 @@ END_TEST
 START_TEST(test_value_at) {
   set_ok(S, "fiber.2.z0", "25");
   set_ok(S, "fiber.3.N", "8");
-  const size_t n_keys = 32, n_fiber = 9;
+  const size_t n_keys = 33, n_fiber = 10;
   ck_assert_uint_eq(fib_scene_value_count(S), n_keys + 2 * n_fiber);
   fib_scene_value v;
   ck_assert_int_eq(fib_scene_value_at(S, 0, &v), FIB_SUCCESS);

@@ -11,6 +11,7 @@ needs.  Plain script: prints one line per failure and a last line
     python3 tests/test_h5layout.py --file F.h5  # check the layout of F.h5 only
 """
 
+import configparser
 import os
 import re
 import subprocess
@@ -211,11 +212,68 @@ def check_fibflow(run, nf):
         check("%s resolves through the full path" % full, run.file[full] == target)
 
 
-def check_parameters(run):
+def check_continuation(run, nf, sweep):
+    """/fibflow/continuation (README "Output"): in a run file, never in a sweep's run."""
+    g = run["fibflow"]
+    if sweep:
+        check("sweep run has no fibflow/continuation", "continuation" not in g)
+        return
+    check("fibflow/continuation exists", isinstance(g.get("continuation"), h5py.Group))
+    c = g["continuation"]
+    for a in ("t", "h", "frame_velocity", "frame_origin_t", "cpu_s", "wall_s"):
+        check("continuation@%s f64" % a, a in c.attrs and attr_dtype(c, a) == np.float64)
+    for a in ("n_steps", "n_rhs", "n_jac"):
+        check("continuation@%s int64 = fibflow@%s" % (a, a),
+              a in c.attrs and attr_dtype(c, a) == np.int64 and c.attrs[a] == g.attrs[a])
+    check("continuation@t = fibflow@t_final", c.attrs["t"] == g.attrs["t_final"])
+    check("continuation@h > 0", float(c.attrs["h"]) > 0)
+    check("continuation@frame_origin_t = 0", float(c.attrs["frame_origin_t"]) == 0.0)
+    for name, kind, n, unit in (("x_M0", "f", nf, "d"), ("event_side", "i", nf, "1"),
+                                ("lag_fit", "f", 6 * nf, None), ("state", "f", None, "d")):
+        d = c[name]
+        check("continuation/%s 1-D %s of %s" % (name, kind, n),
+              d.ndim == 1 and d.dtype.kind == kind and (n is None or d.shape[0] == n), (d.dtype, d.shape))
+        check("continuation/%s fibflow_unit" % name, "fibflow_unit" in d.attrs and
+              (unit is None or s(d.attrs["fibflow_unit"]) == unit))
+    check("continuation/event_side in {-1, 0, 1}", set(np.unique(c["event_side"][()])) <= {-1, 0, 1})
+    # The state's positions are the last frame's (x shifted by the co-moving frame).
+    last = run["particles/fiber/position/value"][-1]
+    B, y = last.shape[0], c["state"][()]
+    planar = y.shape[0] == 2 * B + nf
+    check("continuation/state has 2B + n_fibers or 3B + n_fibers", planar or y.shape[0] == 3 * B + nf, y.shape)
+    z = y[1:2 * B:2] if planar else y[2:3 * B:3]
+    check("continuation/state z = the last frame's z", np.array_equal(z, last[:, 2]))
+
+
+def check_parameters(run, sweep=False):
     p = run["parameters"]
     check("parameters/scene_text is a string",
           ("scene_text" in p.attrs and attr_dtype(p, "scene_text").kind == "S") or
           ("scene_text" in p and isinstance(p["scene_text"], h5py.Dataset)))
+    check("parameters/scene_input is a string",
+          ("scene_input" in p.attrs and attr_dtype(p, "scene_input").kind == "S") or
+          ("scene_input" in p and isinstance(p["scene_input"], h5py.Dataset)))
+    # scene_text is the resolved scene as INI: every parameter, its value.
+    ini = configparser.ConfigParser(interpolation=None, comment_prefixes=(";", "#"))
+    ini.optionxform = str
+    ini.read_string(fh.scene_text(run))
+    keys = {"%s.%s" % (sec, k): v for sec in ini.sections() for k, v in ini[sec].items()}
+    attrs = {k for k in p.attrs if k not in ("scene_text", "scene_input") and not k.startswith("equivalent.")}
+    check("scene_text has every /parameters key", set(keys) == attrs, sorted(set(keys) ^ attrs)[:6])
+    bad = []
+    for k in sorted(set(keys) & attrs):
+        v = p.attrs[k]
+        if sweep and k == "output.file":
+            continue
+        if isinstance(v, bytes):
+            ok = keys[k] == s(v)
+        elif attr_dtype(p, k) == np.int64:
+            ok = int(keys[k]) == int(v)
+        else:
+            ok = float(keys[k]) == float(v)
+        if not ok:
+            bad.append((k, keys[k], v))
+    check("scene_text values equal the /parameters attributes", not bad, bad[:4])
     rung = s(p.attrs.get("model.rung", b"auto"))
     check("parameters model.rung is resolved (not auto)", rung in RUNGS, rung)
     check("parameters fiber.N is int64",
@@ -315,7 +373,7 @@ def check_file(path, run_id=None):
         guarded("h5md header", check_h5md, run)
         params = {}
         try:
-            params = check_parameters(run)
+            params = check_parameters(run, run_id is not None)
         except Exception as e:  # noqa: BLE001
             check("parameters", False, e)
         F = B = nf = 0
@@ -325,6 +383,7 @@ def check_file(path, run_id=None):
             check("particles", False, e)
         guarded("observables", check_observables, run, F, nf, int(params.get("channel.walls", 0)))
         guarded("fibflow", check_fibflow, run, nf)
+        guarded("fibflow/continuation", check_continuation, run, nf, run_id is not None)
         guarded("fibflow_h5 reader", check_reader, run, path, F, B, nf)
         guarded("MDAnalysis needs", check_mdanalysis_needs, run, F, B)
         return params, F, B, run_id
@@ -372,8 +431,10 @@ def run_program():
             check("parameters run.t_end == 200, run.dt_out == 10",
                   p.get("run.t_end") == 200 and p.get("run.dt_out") == 10,
                   (p.get("run.t_end"), p.get("run.dt_out")))
-            check("scene_text records the --set lines", "run.t_end" in fh.scene_text(f) and
-                  "200" in fh.scene_text(f), fh.scene_text(f)[:200])
+            inp = fh.text(f["parameters"], "scene_input")
+            check("scene_input records the --set lines", "--set run.t_end=200" in inp, inp[-200:])
+            check("scene_text holds the resolved t_end", "t_end = 200\n" in fh.scene_text(f),
+                  fh.scene_text(f)[:200])
             cl = fh.provenance(f).get("command_line", "")
             check("provenance command_line records the arguments", "run.t_end=200" in cl, cl)
         # dz_per_tau explains itself: NaN with a reason below 4 flips, a value from 4 on
