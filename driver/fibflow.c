@@ -1,6 +1,8 @@
 /* fibflow.c -- one simulation of a scene, written to an H5MD file.
  *
  *   fibflow [SCENE.ini] [--set section.key=value]... [-o OUT.h5] [--quiet]
+ *   fibflow --continue OUT.h5 [--set run.t_end=T]... -o NEW.h5
+ *   fibflow --replay OUT.h5 [--run ID] [--set section.key=value]... -o NEW.h5
  *   fibflow mobility [SCENE.ini] [--set section.key=value]...
  *   fibflow --help | --version
  *
@@ -10,6 +12,11 @@
  * ...), 2 for bad input of any kind -- then one line on stderr and nothing
  * written --, 1 for an internal failure.  The output is written as OUT.part
  * and renamed at the end, so an existing OUT survives every failure.
+ *
+ * --continue reads the stored scene (/parameters/scene_text) and state
+ * (/fibflow/continuation), copies the old frames into the new file and goes
+ * on (fib_run_resume); --replay runs the stored scene again (README
+ * "Continuing and replaying runs").  Neither writes over its input.
  *
  * `fibflow mobility` prints the dense mobility M and the ambient velocities
  * U_amb of the scene's initial configuration (U = M F + U_amb), in the

@@ -430,9 +430,12 @@ int fs_write_run(outfile *o, const sweep *sw, const result *R, const char *text,
   for (size_t k = 0; k < sweep_keys(sw); k++)
     used += (size_t)snprintf(scene_text + used, tn - used, "--set %s=%s\n", sweep_key(sw, k),
                              sweep_item(sw, run, k));
-  /* The run's scene as a runnable INI; its output.file is the sweep file
-   * (fibflow --replay SWEEP.h5 --run ID then needs -o to write elsewhere). */
-  char *resolved = scene_ini_resolved_text(s, "fibflow-sweep: the resolved scene of this run", o->path);
+  /* The run's scene as a runnable INI; its output.file is ID.h5 (the
+   * scene's is its group /runs/ID): what fibflow --replay SWEEP.h5 --run ID
+   * writes without -o, the same whatever the sweep file is called. */
+  char own[SWEEP_ID_LEN + 4];
+  snprintf(own, sizeof own, "%s.h5", id);
+  char *resolved = scene_ini_resolved_text(s, "fibflow-sweep: the resolved scene of this run", own);
   if (!resolved) {
     free(scene_text);
     fib_error_raise(FIB_ENOMEM, msg, len, PROG ": out of memory");

@@ -194,14 +194,21 @@ def status(run):
 
 def parameters(run):
     """The resolved scene: {key: value} for every /parameters attribute except
-    scene_text (int, float or str)."""
+    scene_text and scene_input (int, float or str)."""
     p = attrs(run["parameters"])
     p.pop("scene_text", None)
+    p.pop("scene_input", None)
     return p
 
 
 def scene_text(run):
+    """The resolved scene as INI text (every key with its value; a runnable scene file)."""
     return text(run["parameters"], "scene_text")
+
+
+def scene_input(run):
+    """The input as given: the scene file's text, then the command's --set (and -o, ...) lines."""
+    return text(run["parameters"], "scene_input")
 
 
 def provenance(run):

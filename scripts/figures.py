@@ -39,7 +39,7 @@ import fibflow_h5 as fh  # noqa: E402
 
 BEAD_RADIUS = 0.5
 # Keys that differ between runs without being physics.
-NOT_LABELS = {"output.file", "scene_text"}
+NOT_LABELS = {"output.file", "scene_text", "scene_input"}
 
 
 def load_runs(paths):

@@ -160,6 +160,10 @@ if command -v mpirun >/dev/null 2>&1 && [ -x "$FIBFLOW_SWEEP" ]; then
   "$FIBFLOW" --replay sw.h5 --run "$id" -o one.h5 --quiet 2>err || why="$why replay --run $id: $(cat err);"
   out=$("$PYTHON" "$CMP" "sw.h5:/runs/$id" one.h5:/ --single 2>&1) || why="$why $(echo "$out" | head -3 | tr '\n' ';')"
   [ "$(attr one.h5 parameters fiber.N)" = "$(attr sw.h5 "runs/$id/parameters" fiber.N)" ] || why="$why fiber.N differs;"
+  # Without -o a sweep run is replayed into ID.h5.
+  "$FIBFLOW" --replay sw.h5 --run "$id" --quiet 2>err || why="$why replay without -o: $(cat err);"
+  why="$why$(same_run "$id.h5" one.h5)"
+  rm -f "$id.h5"
   result replay-sweep-run "$why"
   want="say which run with --run"
   bad replay-sweep-no-run --replay sw.h5 -o x.h5

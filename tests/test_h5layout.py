@@ -313,7 +313,7 @@ def check_reader(run, path, F, B, nf):
     check("fh.parameters decodes words to str, ints to int",
           isinstance(p.get("model.rung"), str) and isinstance(p.get("fiber.N"), int),
           p.get("fiber.N"))
-    check("fh.parameters leaves out scene_text", "scene_text" not in p)
+    check("fh.parameters leaves out scene_text and scene_input", "scene_text" not in p and "scene_input" not in p)
     check("fh.scene_text is str", isinstance(fh.scene_text(run), str))
     check("fh.provenance is all str", all(isinstance(x, str) for x in fh.provenance(run).values()))
     _, fp = fh.fiber_positions(run, 1)
@@ -431,7 +431,7 @@ def run_program():
             check("parameters run.t_end == 200, run.dt_out == 10",
                   p.get("run.t_end") == 200 and p.get("run.dt_out") == 10,
                   (p.get("run.t_end"), p.get("run.dt_out")))
-            inp = fh.text(f["parameters"], "scene_input")
+            inp = fh.scene_input(f)
             check("scene_input records the --set lines", "--set run.t_end=200" in inp, inp[-200:])
             check("scene_text holds the resolved t_end", "t_end = 200\n" in fh.scene_text(f),
                   fh.scene_text(f)[:200])
