@@ -10,6 +10,9 @@
 #     /parameters/scene_input keeps the input as given;
 #   - --replay SWEEP.h5 --run ID reruns one run of a fibflow-sweep file
 #     (mpirun) into a file equal to that run (tests/mpi_compare.py --single);
+#   - fiber.initial: a text bead list is frame 0 exactly, replays, a frame of
+#     an output is another run's start, sweep ids hash the beads (not the
+#     file name), and bad files are one line naming key, value and line;
 #   - bad uses (no -o, -o naming the input, a key --continue cannot change,
 #     nothing left to do, a run that ended on a bead overlap, a sweep file without
 #     --run, a stale .part) exit 2 with one line on stderr and leave every file
@@ -174,6 +177,59 @@ if command -v mpirun >/dev/null 2>&1 && [ -x "$FIBFLOW_SWEEP" ]; then
 else
   result replay-sweep-run " mpirun or $FIBFLOW_SWEEP missing"
 fi
+
+# ---- fiber.initial ------------------------------------------------------------------
+why=""
+"$PYTHON" - <<'EOF'
+import math
+with open("beads.txt", "w") as f:
+    f.write("# a bent fiber: x y z per bead\n\n")
+    for i in range(12):
+        f.write("%.17g 0 %.17g  # bead %d\n" % (1.05 * (i - 5.5), 15 + 0.5 * math.sin(i / 2.0), i + 1))
+EOF
+cp beads.txt same.txt
+sed 's/^0/0.5/' beads.txt >other.txt
+"$FIBFLOW" --set model.rung=rpy --set fiber.N=12 --set fiber.initial=beads.txt --set run.t_end=50 -o i.h5 --quiet \
+  2>err || why="$why run: $(cat err);"
+"$PYTHON" - <<'EOF' || why="$why frame 0 is not the file's beads;"
+import sys, h5py, numpy as np
+want = np.loadtxt("beads.txt")
+got = h5py.File("i.h5", "r")["particles/fiber/position/value"][0]
+sys.exit(0 if np.array_equal(got, want) else 1)
+EOF
+"$FIBFLOW" --replay i.h5 -o i2.h5 --quiet 2>err || why="$why replay: $(cat err);"
+why="$why$(same_run i2.h5 i.h5)"
+"$FIBFLOW" --set model.rung=rpy --set fiber.N=12 --set fiber.initial=i.h5:-1 --set run.t_end=50 -o i3.h5 --quiet \
+  2>err || why="$why from the last frame: $(cat err);"
+"$PYTHON" - <<'EOF' || why="$why i3.h5 does not start at i.h5's last frame;"
+import sys, h5py, numpy as np
+a = h5py.File("i.h5", "r")["particles/fiber/position/value"][-1]
+b = h5py.File("i3.h5", "r")["particles/fiber/position/value"][0]
+sys.exit(0 if np.array_equal(a, b) else 1)
+EOF
+result initial-file-replay "$why"
+# Sweep run ids hash the beads, not the file's name.
+why=""
+ids() { "$FIBFLOW_SWEEP" --dry-run "$1" 2>&1 | awk '$1 ~ /^[0-9]+$/ { print $2 }'; }
+for f in beads same other; do
+  printf '[fiber]\nN = 12\ninitial = %s.txt\n[run]\nt_end = 10\n[sweep]\nfiber.A = 1, 2\n' "$f" >"sw-$f.ini"
+done
+a=$(ids sw-beads.ini) b=$(ids sw-same.ini) c=$(ids sw-other.ini)
+[ -n "$a" ] && [ "$(echo "$a" | wc -l)" -eq 2 ] || why="$why no ids listed: $a;"
+[ "$a" = "$b" ] || why="$why a copy under another name changes the ids ($a vs $b);"
+[ "$a" != "$c" ] || why="$why other beads give the same ids;"
+result initial-sweep-ids "$why"
+# Bad bead files: one line naming the key, the value and the file's line.
+printf '0 0 15\n1.05 0 15 3\n' >bad.txt
+printf '[fiber]\nN = 2\ninitial = bad.txt\n' >bad.ini
+want='bad.ini:3: fiber.initial = bad.txt: bad.txt:2: "1.05 0 15 3": want three finite numbers'
+bad initial-bad-line bad.ini -o x.h5
+want='fiber.initial=beads.txt: the file has 12 beads, fiber 1 has 20'
+bad initial-bad-count --set fiber.initial=beads.txt -o x.h5
+want='fiber.initial=i.h5:7: i.h5: frame 7 out of range'
+bad initial-bad-frame --set fiber.N=12 --set fiber.initial=i.h5:7 -o x.h5
+want='fiber.2.initial=same.txt: initial fibers overlap'
+bad initial-overlap --set fiber.N=12 --set fiber.initial=beads.txt --set fiber.2.initial=same.txt -o x.h5
 
 # ---- refusals --------------------------------------------------------------------
 want="is the input itself; give -o NEW.h5"
