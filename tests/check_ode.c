@@ -62,6 +62,8 @@ static int rec_event(size_t k, int dir, double t, const double *y, void *ctx) {
   return (r->stop_after && (long)r->n_ev >= r->stop_after) ? FIB_END_MAX_FLIPS : 0;
 }
 
+static int sign_of_test(double g) { return (g > 0.0) - (g < 0.0); }
+
 static fib_ode_opts opts(const char *stepper, double tol, double t_end, double dt_out) {
   fib_ode_opts o;
   memset(&o, 0, sizeof o);
@@ -318,6 +320,80 @@ START_TEST(test_event_location) {
 }
 END_TEST
 
+/* Resuming (fib_ode_opts.resume): rkf45 landing on outputs, stopped at the
+ * output time t = 6 and resumed to 20, delivers exactly the uninterrupted
+ * run's later frames and events (bit for bit), no frame at the resume point;
+ * resumed right at an event (stop_after), the event is not counted again and
+ * the later events are the exact ones (located to 1e-6); bad resume points
+ * are refused. */
+typedef struct { size_t n; double t[64], y0[64]; } tape_ctx;
+static int tape_output(double t, const double *y, void *ctx) {
+  tape_ctx *T = ctx;
+  if (T->n < 64) { T->t[T->n] = t; T->y0[T->n] = y[0]; }
+  T->n++;
+  return 0;
+}
+START_TEST(test_resume) {
+  rot_ctx rc = {0.05, 1.0, 0};
+  fib_ode_problem p = {2, rot_rhs, NULL, 1, rot_events, &rc, 1};
+  tape_ctx U = {0}, A = {0}, B = {0};
+  fib_ode_hooks hu = {tape_output, NULL, NULL, &U}, ha = {tape_output, NULL, NULL, &A},
+                hb = {tape_output, NULL, NULL, &B};
+  fib_ode_opts o = opts("rkf45", 1e-9, 20.0, 1.0);
+  fib_ode_result ru, ra, rb;
+  double yu[2] = {1, 0}, y[2] = {1, 0};
+  int side[1];
+  ck_assert_int_eq(fib_ode_run(&p, &o, &hu, yu, &ru, NULL, 0), FIB_SUCCESS);
+  o.t_end = 6.0;
+  o.side_out = side;
+  ck_assert_int_eq(fib_ode_run(&p, &o, &ha, y, &ra, NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(ra.end, FIB_END_T_END);
+  ck_assert(ra.h > 0.0);
+  ck_assert_int_eq(side[0], sign_of_test(y[0]));
+  fib_ode_resume rs = {ra.t, ra.h, ra.n_steps, side};
+  o.t_end = 20.0;
+  o.resume = &rs;
+  ck_assert_int_eq(fib_ode_run(&p, &o, &hb, y, &rb, NULL, 0), FIB_SUCCESS);
+  ck_assert_uint_eq(A.n + B.n, U.n);
+  ck_assert(B.t[0] == 7.0);
+  for (size_t i = 0; i < B.n; i++) {
+    ck_assert(B.t[i] == U.t[A.n + i]);
+    ck_assert(B.y0[i] == U.y0[A.n + i]);
+  }
+  ck_assert(y[0] == yu[0] && y[1] == yu[1]);
+  ck_assert_uint_eq(rb.n_steps, ru.n_steps);
+  /* Stopped at the third zero of y0 and resumed: zeros 4 .. 6 follow. */
+  rec_ctx r1 = {0}, r2 = {0};
+  r1.dt = r2.dt = 1.0;
+  r1.stop_after = 3;
+  fib_ode_hooks h1 = {rec_output, rec_event, NULL, &r1}, h2 = {rec_output, rec_event, NULL, &r2};
+  fib_ode_opts o1 = opts("msbdf", 1e-10, 20.0, 1.0);
+  o1.side_out = side;
+  double z[2] = {1, 0};
+  ck_assert_int_eq(fib_ode_run(&p, &o1, &h1, z, &ra, NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(ra.end, FIB_END_MAX_FLIPS);
+  ck_assert_int_eq(side[0], -1); /* y0 = e^{-ct} cos t fell through its third zero, 5 pi / 2 */
+  fib_ode_resume r3 = {ra.t, ra.h, ra.n_steps, side};
+  o1.resume = &r3;
+  ck_assert_int_eq(fib_ode_run(&p, &o1, &h2, z, &rb, NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(rb.end, FIB_END_T_END);
+  ck_assert_uint_eq(r2.n_ev, 3);
+  for (size_t k = 0; k < 3; k++)
+    ck_assert_msg(fabs(r2.ev_t[k] - (M_PI_2 + (double)(k + 3) * M_PI)) < 1e-6, "event %zu at %.12g", k + 4,
+                  r2.ev_t[k]);
+  ck_assert_double_eq(r2.last_out, 20.0);
+  ck_assert_int_eq(r2.repeated, 0);
+  ck_assert_int_eq(r2.bad_grid, 0);
+  /* Refused: t at t_end, no step, no sides. */
+  char msg[256];
+  fib_ode_resume bad[3] = {{20.0, 0.1, 0, side}, {5.0, 0.0, 0, side}, {5.0, 0.1, 0, NULL}};
+  for (int i = 0; i < 3; i++) {
+    o1.resume = &bad[i];
+    ck_assert_int_eq(fib_ode_run(&p, &o1, &h2, z, &rb, msg, sizeof msg), FIB_EINVAL);
+  }
+}
+END_TEST
+
 /* An event hook can end the run, which then stops at the event itself. */
 START_TEST(test_event_stops_run) {
   rot_ctx rc = {0.0, 1.0, 0};
@@ -496,6 +572,7 @@ static Suite *ode_suite(void) {
   tcase_add_test(tc, test_user_jacobian);
   tcase_add_loop_test(tc, test_event_location, 0, 8);
   tcase_add_test(tc, test_event_stops_run);
+  tcase_add_test(tc, test_resume);
   tcase_add_loop_test(tc, test_no_repeated_frame, 0, 6);
   tcase_add_loop_test(tc, test_barrier, 0, (int)n);
   tcase_add_loop_test(tc, test_blowup, 0, (int)n);
