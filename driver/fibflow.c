@@ -469,6 +469,59 @@ static int append_line(char **buf, const char *a, const char *b) {
   return 0;
 }
 
+/* Every scene key stored as an attribute of /parameters (par), set on ini as
+ * "--set key=value" (reals %.17g, exact).  The scene's own keys only: texts,
+ * fibflow-sweep's equivalent.* and unknown names are skipped or refused by
+ * the setter. */
+typedef struct attr_walk {
+  scene_ini *ini;
+  char *msg;
+  size_t len;
+  int st;
+} attr_walk;
+
+static herr_t set_one_attribute(hid_t loc, const char *name, const H5A_info_t *info, void *data) {
+  (void)info;
+  attr_walk *aw = data;
+  if (strcmp(name, "scene_text") == 0 || strcmp(name, "scene_input") == 0 || strncmp(name, "equivalent.", 11) == 0)
+    return 0;
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT), t = a >= 0 ? H5Aget_type(a) : -1;
+  char arg[FIB_PATH_MAX + 128];
+  int ok = t >= 0;
+  if (ok && H5Tget_class(t) == H5T_INTEGER) {
+    long long i = 0;
+    ok = H5Aread(a, H5T_NATIVE_LLONG, &i) >= 0;
+    snprintf(arg, sizeof arg, "%s=%lld", name, i);
+  } else if (ok && H5Tget_class(t) == H5T_FLOAT) {
+    double x = 0;
+    ok = H5Aread(a, H5T_NATIVE_DOUBLE, &x) >= 0;
+    snprintf(arg, sizeof arg, "%s=%.17g", name, x);
+  } else if (ok && H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) == 0 && H5Tget_size(t) < FIB_PATH_MAX) {
+    char v[FIB_PATH_MAX] = "";
+    ok = H5Aread(a, t, v) >= 0;
+    v[sizeof v - 1] = '\0';
+    snprintf(arg, sizeof arg, "%s=%s", name, v);
+  } else {
+    ok = 0;
+  }
+  if (t >= 0) H5Tclose(t);
+  if (a >= 0) H5Aclose(a);
+  if (!ok) {
+    aw->st = fib_error_raise(FIB_EIO, aw->msg, aw->len, "/parameters@%s: cannot read it as a scene value", name);
+    return 1;
+  }
+  aw->st = scene_ini_set_arg(aw->ini, arg, aw->msg, aw->len);
+  return aw->st ? 1 : 0;
+}
+
+static int set_from_attributes(scene_ini *ini, hid_t par, char *msg, size_t len) {
+  attr_walk aw = {ini, msg, len, FIB_SUCCESS};
+  hsize_t idx = 0;
+  if (H5Aiterate2(par, H5_INDEX_NAME, H5_ITER_INC, &idx, set_one_attribute, &aw) < 0 && !aw.st)
+    aw.st = fib_error_raise(FIB_EIO, msg, len, "cannot read the /parameters attributes");
+  return aw.st;
+}
+
 static int continue_or_replay(const options *o, const char *command_line) {
   const char *in = o->cont ? o->cont : o->replay, *opt = o->cont ? "--continue" : "--replay";
   char msg[2048], q[FIB_PATH_MAX + 16];
@@ -508,8 +561,15 @@ static int continue_or_replay(const options *o, const char *command_line) {
     code = driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: no %s/parameters", opt, q, sweep ? path : "");
     goto out;
   }
-  if ((st = fib_h5_read_text(par, "scene_text", &text, msg, sizeof msg)) ||
-      (st = fib_h5_read_text(par, "scene_input", &input, msg, sizeof msg))) {
+  if ((st = fib_h5_read_text(par, "scene_text", &text, msg, sizeof msg))) {
+    code = driver_say(driver_exit_code(st), "fibflow: %s: %s", opt, msg);
+    goto out;
+  }
+  /* A file of an older fibflow has no scene_input, and its scene_text is the
+   * input as given (with raw --set lines): its scene is rebuilt from the
+   * /parameters attributes, one per resolved key, and that text is its input. */
+  int old = H5Aexists(par, "scene_input") <= 0 && H5Lexists(par, "scene_input", H5P_DEFAULT) <= 0;
+  if (!old && (st = fib_h5_read_text(par, "scene_input", &input, msg, sizeof msg))) {
     code = driver_say(driver_exit_code(st), "fibflow: %s: %s", opt, msg);
     goto out;
   }
@@ -520,7 +580,13 @@ static int continue_or_replay(const options *o, const char *command_line) {
     code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
     goto out;
   }
-  st = scene_ini_read_text(ini, name, text, msg, sizeof msg);
+  if (old) {
+    input = text;
+    text = NULL;
+    st = set_from_attributes(ini, par, msg, sizeof msg);
+  } else {
+    st = scene_ini_read_text(ini, name, text, msg, sizeof msg);
+  }
   if (st) {
     code = driver_say(driver_exit_code(st), "fibflow: %s %s: the stored scene does not read back: %s", opt, q, msg);
     goto out;

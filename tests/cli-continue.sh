@@ -8,6 +8,8 @@
 #   - --replay gives the same status, flips and positions; so does running
 #     /parameters/scene_text as a scene file (it is the resolved scene), and
 #     /parameters/scene_input keeps the input as given;
+#   - --replay of a file from an older fibflow (no scene_input) rebuilds the
+#     scene from the /parameters attributes;
 #   - --replay SWEEP.h5 --run ID reruns one run of a fibflow-sweep file
 #     (mpirun) into a file equal to that run (tests/mpi_compare.py --single);
 #   - fiber.initial: a text bead list is frame 0 exactly, replays, a frame of
@@ -146,6 +148,30 @@ t = h5py.File("r.h5", "r")["parameters"].attrs["scene_input"].decode()
 sys.exit(0 if "--set fiber.z0=12" in t and "max_flips = 3" in t else 1)' ||
   why="$why scene_input is not the input as given;"
 result replay "$why"
+
+# A file of an older fibflow (no scene_input; scene_text the raw input with
+# --set lines): --replay rebuilds the scene from the /parameters attributes.
+why=""
+cp r.h5 old.h5
+"$PYTHON" - <<'EOF' || why="$why could not make the old file;"
+import h5py, numpy as np
+with h5py.File("old.h5", "r+") as f:
+    p = f["parameters"]
+    del p.attrs["scene_input"]
+    t = "; fibflow's default scene\n[run]\nmax_flips = 3\n--set model.rung=rpy\n-o r.h5\n"
+    p.attrs.create("scene_text", np.bytes_(t), dtype=h5py.string_dtype("utf-8", len(t) + 1))
+    del f["fibflow/continuation"]
+EOF
+"$FIBFLOW" --replay old.h5 -o old2.h5 --quiet 2>err || why="$why replay: $(cat err);"
+why="$why$(same_run old2.h5 r.h5)"
+"$PYTHON" -c '
+import sys, h5py
+t = h5py.File("old2.h5", "r")["parameters"].attrs["scene_input"].decode()
+sys.exit(0 if t.startswith("; fibflow") and "--replay old.h5" in t else 1)' ||
+  why="$why scene_input is not the old input;"
+result replay-old-file "$why"
+want="no /fibflow/continuation"
+bad continue-old-file --continue old.h5 --set run.max_flips=2 -o x.h5
 
 # ---- replay one run of a sweep ------------------------------------------------------
 why=""
