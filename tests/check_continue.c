@@ -171,8 +171,11 @@ END_TEST
  * and while the second flip builds up (t_end 2500), each resumed to 3 flips:
  * flips and shapes within twice the rtol vs rtol/10 difference of the
  * uninterrupted run.  (The resumed msbdf restarts at order 1, a different
- * step sequence: at rtol 1e-7 and 1e-9 the stop at 2500 exceeds that bound
- * for the third flip by up to 1.4x, README "Continuing and replaying runs".) */
+ * step sequence, so this is the measured state of things rather than a
+ * bound: at rtol 1e-7 and 1e-9 the stop at 2500 exceeds it for the third
+ * flip by up to 1.4x, and a 12-bead fiber at rtol 1e-7 by 12x, where the
+ * rtol and rtol/10 runs happen to agree far better than either with rtol
+ * 1e-10; README "Continuing and replaying runs".) */
 START_TEST(test_msbdf_within_tolerance) {
   const char *const seed[] = {"model.rung=rpy", "run.rtol=1e-8", NULL};
   const char *const f3[] = {"run.max_flips=3", NULL}, *const f3b[] = {"run.max_flips=3", "run.rtol=1e-9", NULL};
