@@ -8,7 +8,7 @@ and kernel, for one or more fibflow builds run alternately on the same scene.
 Needs Linux perf (not a dependency of the build or of make check: a by-hand
 measurement, e.g. this commit's build against the commit before a change built
 from a git worktree).  Each repeat runs every build once (interleaved), with
-perf record at 20 kHz; the samples of all repeats are classified by symbol and
+perf record at 5 kHz; the samples of all repeats are classified by symbol and
 shared object:
   velocity   the rungs' kernels (fib_mobility_*, fib_wall_*, fib_rpy_*, the
              fused pair passes mf_*/st_*, flows, bead forces);
@@ -56,7 +56,7 @@ def profile(prog, sets, outdir, k):
     data = os.path.join(outdir, "p%d.data" % k)
     h5 = os.path.join(outdir, "p%d.h5" % k)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cmd = ["perf", "record", "-q", "-F", "20000", "-o", data, prog, "--quiet", "--force", "-o", h5]
+    cmd = ["perf", "record", "-q", "-F", "5000", "-o", data, prog, "--quiet", "--force", "-o", h5]
     for s in sets:
         cmd += ["--set", s]
     subprocess.run(cmd, check=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"),

@@ -13,42 +13,64 @@
 #define CHAINS 12
 static const long ITERS = 20000000;
 
+/* Twelve named accumulators (an array would live in memory and chain the
+ * FMAs through store-to-load forwarding). */
+#define TWELVE(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11)
+
 __attribute__((target("avx512f,fma"))) static double peak_avx512(void) {
-  __m512d acc[CHAINS], b = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-9);
-  for (int k = 0; k < CHAINS; k++) acc[k] = _mm512_set1_pd((double)k);
+  __m512d b = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-9);
+#define DECL(k) __m512d a##k = _mm512_set1_pd((double)k);
+#define STEP(k) a##k = _mm512_fmadd_pd(a##k, b, c);
+#define SUM(k) s += _mm512_reduce_add_pd(a##k);
+  TWELVE(DECL)
   double t0 = bench_now();
-  for (long i = 0; i < ITERS; i++)
-    for (int k = 0; k < CHAINS; k++) acc[k] = _mm512_fmadd_pd(acc[k], b, c);
+  for (long i = 0; i < ITERS; i++) {
+    TWELVE(STEP)
+  }
   double t = bench_now() - t0, s = 0.0;
-  for (int k = 0; k < CHAINS; k++) s += _mm512_reduce_add_pd(acc[k]);
+  TWELVE(SUM)
+#undef DECL
+#undef STEP
+#undef SUM
   if (s == 42.0) puts("");
   return 2.0 * 8 * CHAINS * (double)ITERS / t * 1e-9;
 }
 
 __attribute__((target("avx2,fma"))) static double peak_avx2(void) {
-  __m256d acc[CHAINS], b = _mm256_set1_pd(0.999999), c = _mm256_set1_pd(1e-9);
-  for (int k = 0; k < CHAINS; k++) acc[k] = _mm256_set1_pd((double)k);
+  __m256d b = _mm256_set1_pd(0.999999), c = _mm256_set1_pd(1e-9);
+#define DECL(k) __m256d a##k = _mm256_set1_pd((double)k);
+#define STEP(k) a##k = _mm256_fmadd_pd(a##k, b, c);
+#define SUM(k) _mm256_storeu_pd(lane, a##k); s += lane[0] + lane[1] + lane[2] + lane[3];
+  TWELVE(DECL)
   double t0 = bench_now();
-  for (long i = 0; i < ITERS; i++)
-    for (int k = 0; k < CHAINS; k++) acc[k] = _mm256_fmadd_pd(acc[k], b, c);
-  double t = bench_now() - t0, s = 0.0, lane[4];
-  for (int k = 0; k < CHAINS; k++) {
-    _mm256_storeu_pd(lane, acc[k]);
-    s += lane[0] + lane[1] + lane[2] + lane[3];
+  for (long i = 0; i < ITERS; i++) {
+    TWELVE(STEP)
   }
+  double t = bench_now() - t0, s = 0.0, lane[4];
+  TWELVE(SUM)
+#undef DECL
+#undef STEP
+#undef SUM
   if (s == 42.0) puts("");
   return 2.0 * 4 * CHAINS * (double)ITERS / t * 1e-9;
 }
 
 /* Scalar: a multiply and an add per step (no FMA in the generic x86-64 build). */
 static double peak_scalar(void) {
-  double acc[CHAINS], b = 0.999999, c = 1e-9;
-  for (int k = 0; k < CHAINS; k++) acc[k] = (double)k;
+  double b = 0.999999, c = 1e-9;
+#define DECL(k) double a##k = (double)k;
+#define STEP(k) a##k = a##k * b + c;
+#define SUM(k) s += a##k;
+  TWELVE(DECL)
   double t0 = bench_now();
-  for (long i = 0; i < ITERS; i++)
-    for (int k = 0; k < CHAINS; k++) acc[k] = acc[k] * b + c;
+  for (long i = 0; i < ITERS; i++) {
+    TWELVE(STEP)
+  }
   double t = bench_now() - t0, s = 0.0;
-  for (int k = 0; k < CHAINS; k++) s += acc[k];
+  TWELVE(SUM)
+#undef DECL
+#undef STEP
+#undef SUM
   if (s == 42.0) puts("");
   return 2.0 * CHAINS * (double)ITERS / t * 1e-9;
 }
