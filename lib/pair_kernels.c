@@ -22,12 +22,14 @@
 #define fib_wall_stresslet_rot_raw pk_rot_raw_unused
 #define fib_wall_stresslet_rot_xz_raw pk_rot_xz_raw_unused
 #define fib_wall_stresslet_xz_raw pk_stresslet_xz_raw
+#define fib_wall_stresslet_xz2_raw pk_stresslet_xz2_raw
 #include "wall_kernels_gen.c"
 #undef fib_wall_uf_raw
 #undef fib_wall_stresslet_raw
 #undef fib_wall_stresslet_rot_raw
 #undef fib_wall_stresslet_rot_xz_raw
 #undef fib_wall_stresslet_xz_raw
+#undef fib_wall_stresslet_xz2_raw
 
 #if defined(FIB_ISA_AVX512)
 #define ISA(name) name##_avx512
@@ -178,13 +180,28 @@ INLINE void stresslet_ab(double r2, double a, double inva, double *al, double *b
   *be = ok * (far * bef + (1.0 - far) * ben) * inv * inv2;
 }
 
-/* Image velocity on the target from a source with unit Exz, given the image
- * vector and source height (wall_kernels.h: U = a Exz * raw). */
-INLINE void wall_xz(double Rx, double Ry, double Rz, double zj, double a, double c, double *u0,
-                    double *u1, double *u2) {
+/* Image velocities both ways for the image vector R = (Rx, Ry, Rz) of target i,
+ * source j (heights zi, zj): (ui) += cj raw_ij, (uj) += ci raw_ji, where cj, ci =
+ * a Exz of the sources (wall_kernels.h: U = a Exz * raw).  One square root and
+ * division for both directions. */
+INLINE void wall_xz2(double Rx, double Ry, double Rz, double zi, double zj, double a, double cj, double ci,
+                     double *ui0, double *ui1, double *ui2, double *uj0, double *uj1, double *uj2) {
   const double inv = 1.0 / sqrt(Rx * Rx + Ry * Ry + Rz * Rz);
+  double d[6];
+  pk_stresslet_xz2_raw(Rx * inv, Ry * inv, Rz * inv, zj * inv, zi * inv, a * inv, d);
+  *ui0 += cj * d[0];
+  *ui1 += cj * d[1];
+  *ui2 += cj * d[2];
+  *uj0 += ci * d[3];
+  *uj1 += ci * d[4];
+  *uj2 += ci * d[5];
+}
+
+/* The diagonal image term (target = source): the unit-Exz kernel at e = z^,
+ * q = 1/2, s = a/(2 z). */
+INLINE void wall_xz_self(double z, double a, double c, double *u0, double *u1, double *u2) {
   double d[3];
-  pk_stresslet_xz_raw(Rx * inv, Ry * inv, Rz * inv, zj * inv, a * inv, d);
+  pk_stresslet_xz_raw(0.0, 0.0, 1.0, 0.5, 0.5 * a / z, d);
   *u0 += c * d[0];
   *u1 += c * d[1];
   *u2 += c * d[2];
@@ -202,10 +219,10 @@ INLINE void st_rows(const fib_soa *v, const double *exz, double a, double h, con
     const double zmi = walls == 2 ? zm[i] : 0.0;
     double uix = 0.0, uiy = 0.0, uiz = 0.0;
     if (walls >= 1) {
-      wall_xz(0.0, 0.0, 2.0 * zi, zi, a, a * ei, &uix, &uiy, &uiz);
+      wall_xz_self(zi, a, a * ei, &uix, &uiy, &uiz);
       if (walls == 2) {
         double t0 = 0.0, t1 = 0.0, t2 = 0.0;
-        wall_xz(0.0, 0.0, 2.0 * zmi, zmi, a, -a * ei, &t0, &t1, &t2);
+        wall_xz_self(zmi, a, -a * ei, &t0, &t1, &t2);
         uix += t0;
         uiy += t1;
         uiz -= t2;
@@ -222,15 +239,11 @@ SIMD_REDUCE
       double ui0 = ej * (al * dz + be * dx * ddz), ui1 = ej * be * dy * ddz, ui2 = ej * (al * dx + be * dz * ddz);
       double uj0 = -ei * (al * dz + be * dx * ddz), uj1 = -ei * be * dy * ddz,
              uj2 = -ei * (al * dx + be * dz * ddz);
-      if (walls >= 1) {
-        wall_xz(dx, dy, zi + z[j], z[j], a, a * ej, &ui0, &ui1, &ui2);
-        wall_xz(-dx, -dy, zi + z[j], zi, a, a * ei, &uj0, &uj1, &uj2);
-      }
+      if (walls >= 1) wall_xz2(dx, dy, zi + z[j], zi, z[j], a, a * ej, a * ei, &ui0, &ui1, &ui2, &uj0, &uj1, &uj2);
       if (walls == 2) {
         /* top wall: mirrored coordinates, strain P E P = -Exz, velocity P dU */
         double ti0 = 0.0, ti1 = 0.0, ti2 = 0.0, tj0 = 0.0, tj1 = 0.0, tj2 = 0.0;
-        wall_xz(dx, dy, zmi + zm[j], zm[j], a, -a * ej, &ti0, &ti1, &ti2);
-        wall_xz(-dx, -dy, zmi + zm[j], zmi, a, -a * ei, &tj0, &tj1, &tj2);
+        wall_xz2(dx, dy, zmi + zm[j], zmi, zm[j], a, -a * ej, -a * ei, &ti0, &ti1, &ti2, &tj0, &tj1, &tj2);
         ui0 += ti0;
         ui1 += ti1;
         ui2 -= ti2;

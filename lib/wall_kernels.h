@@ -59,6 +59,12 @@ void fib_wall_stresslet_raw(double ex, double ey, double ez, double q, double s,
 /* dU[3] = dU_i / (a Exz) for the unit strain Exz = Ezx = 1 (other components 0). */
 void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]);
 
+/* Both directions of the pair at once (sharing its geometry): dU[0..2] as above for
+ * target i, source j; dU[3..5] for target j, source i (image vector (-ex, -ey, ez),
+ * qi = zi/|R|). */
+void fib_wall_stresslet_xz2_raw(double ex, double ey, double ez, double q, double qi, double s,
+                                double dU[6]);
+
 /* dO[3] = rotation rate of bead i from the image of bead j's stresslet in E5, and
  * its unit-Exz form (dO / Exz). */
 void fib_wall_stresslet_rot_raw(double ex, double ey, double ez, double q, double s,

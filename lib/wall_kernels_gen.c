@@ -27,7 +27,8 @@
  *     + (1/4)(a/h)^5 - (5/48)(a/h)^7 (symbolic);
  *   - the code below (Horner form in s, q, e_z, shared subexpressions) = the
  *     unreduced expressions (random points, 30 digits, 1e-20);
- *   - the unit-Exz kernel = the general one at E = Exz (symbolic);
+ *   - the unit-Exz kernel = the general one at E = Exz (symbolic); its two-direction
+ *     form's reversed half = the kernel of the reversed pair (random pairs);
  *   - the rotation operator (1/2) curl_x (1 + a^2/10 lap_y) on the Oseen tensor's
  *     stresslet flow = (5/2)(a/r)^3 r^ x (E.r^) (symbolic), its self term in shear
  *     leads with -(5/16)(a/h)^3 gdot/2 (Goldman, Cox & Brenner 1967), its emitted form
@@ -252,6 +253,61 @@ FIB_WK_API void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, doubl
   dU[0] = -s2*(ez*t0 + t2*(-6*ex2 + 5*ex4 + ey2*t0 - ey2 - t1*(1 - t0) + 1) - t9*(-ez*t8*(-49*ex2 + 63*ex4 + 63*t3 - t7 + 4) + ez*(-85*ex2 + 105*ex4 - 15*ey2 + 105*t3 + 8) + t6*(35*ex4 + ey2*t4 - t4 - t5 + 4)));
   dU[1] = -t8*(ez*t10 + t2*(t1*t10 - t10 + t11 + t12) - t9*(-21*s2*t13 + 7*t13 + t6*(-6*t10 + 7*t11 + 7*t12)));
   dU[2] = s2*(-5*ex + t16 - t2*(5*ez*(-ex + ex3 + t14) - q*(t15 + t16)) + t9*(-56*ex + 160*ex3 - 105*ex5 + 15*s2*(8*ex - 28*ex3 + 21*ex5 - 28*t14 + 21*t17 + 42*t18) + 10*t1*(ex*t7 + 7*ex3 + t15) + 160*t14 - 105*t17 - 210*t18));
+}
+
+/* Both directions of a pair at once, sharing the geometry: dU[0..2] = the unit-Exz
+ * kernel above for target i, source j (e, q = zj/|R|, s); dU[3..5] = the same for
+ * target j, source i, whose image vector is (-ex, -ey, ez) with qi = zi/|R|. */
+FIB_WK_API void fib_wall_stresslet_xz2_raw(double ex, double ey, double ez, double q, double qi, double s,
+                                           double dU[6]) {
+  const double ex2 = ex * ex;
+  const double ex3 = ex2 * ex;
+  const double ex4 = ex3 * ex;
+  const double ex5 = ex4 * ex;
+  const double ey2 = ey * ey;
+  const double ey3 = ey2 * ey;
+  const double ey4 = ey3 * ey;
+  const double s2 = s * s;
+  const double t0 = 5*ex2;
+  const double t1 = ez*t0;
+  const double t2 = ez*(1 - t0);
+  const double t3 = -6*ex2 + 5*ex4 + ey2*t0 - ey2 + 1;
+  const double t4 = 10*q;
+  const double t5 = 35*ex2;
+  const double t6 = 5*ey2;
+  const double t7 = 35*ex4 + ey2*t5 - t5 - t6 + 4;
+  const double t8 = 2*q;
+  const double t9 = ex2*ey2;
+  const double t10 = 7*ey2;
+  const double t11 = 5*s2;
+  const double t12 = -ez*t11*(-49*ex2 + 63*ex4 - t10 + 63*t9 + 4) + ez*(-85*ex2 + 105*ex4 - 15*ey2 + 105*t9 + 8);
+  const double t13 = (2.0/3.0)*s2;
+  const double t14 = ex*ey;
+  const double t15 = ez*t14;
+  const double t16 = ex3*ey;
+  const double t17 = ex*ey3;
+  const double t18 = -t14 + t16 + t17;
+  const double t19 = -6*t14 + 7*t16 + 7*t17;
+  const double t20 = ez*(-2*t14 + 3*t16 + 3*t17);
+  const double t21 = -21*s2*t20 + 7*t20;
+  const double t22 = ex*ey2;
+  const double t23 = 5*ez*(-ex + ex3 + t22);
+  const double t24 = -4*ex;
+  const double t25 = ex*t6 + 5*ex3;
+  const double t26 = t24 + t25;
+  const double t27 = ez*(ex*t10 + 7*ex3 + t24);
+  const double t28 = ex3*ey2;
+  const double t29 = ex*ey4;
+  const double t30 = -56*ex + 160*ex3 - 105*ex5 + 15*s2*(8*ex - 28*ex3 + 21*ex5 - 28*t22 + 42*t28 + 21*t29) + 160*t22 - 210*t28 - 105*t29;
+  const double t31 = -5*ex + t25;
+  const double t32 = 10*qi;
+  const double t33 = 2*qi;
+  dU[0] = -s2*(t1 - t13*(t12 + t7*t8) + t4*(-q*t2 + t3));
+  dU[1] = -t11*(-t13*(t19*t8 + t21) + t15 + t4*(q*t15 + t18));
+  dU[2] = s2*(t13*(t27*t4 + t30) + t31 - t4*(-q*t26 + t23));
+  dU[3] = -s2*(t1 - t13*(t12 + t33*t7) + t32*(-qi*t2 + t3));
+  dU[4] = -t11*(-t13*(t19*t33 + t21) + t15 + t32*(qi*t15 + t18));
+  dU[5] = s2*(10*qi*(-qi*t26 + t23) - t13*(t27*t32 + t30) - t31);
 }
 
 /* dO[3] = rotation rate of free bead i (strain-rate units) from the image of bead

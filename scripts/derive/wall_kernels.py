@@ -369,6 +369,27 @@ def check_emitted(V, Vred, seed, what):
     check(worst < 1e-20, "emitted e-q-s form of the %s = unreduced form, max %.1e" % (what, float(worst)))
 
 
+QI = sp.Symbol("qi")
+
+
+def check_pair_directions(Uxz, Urev):
+    """The two-direction kernel's second half = the unit-Exz kernel evaluated for the
+    reversed pair (target j, source i), at 40 random pairs (30 digits)."""
+    f = sp.lambdify((ex, ey, ez, q, s), sp.Matrix(Uxz), "mpmath")
+    g = sp.lambdify((ex, ey, ez, q, QI, s), sp.Matrix(Urev), "mpmath")
+    rng = random.Random(23)
+    worst = 0
+    for _ in range(40):
+        xi, xj = random_pair(rng)
+        e_ij = eqs_point(xi, xj, 1)
+        qi = xi[2] / mpmath.sqrt(sum(c * c for c in (xi[0] - xj[0], xi[1] - xj[1], xi[2] + xj[2])))
+        A = f(*eqs_point(xj, xi, 1))
+        B = g(e_ij[0], e_ij[1], e_ij[2], e_ij[3], qi, e_ij[4])
+        worst = max(worst, max(abs(A[k] - B[k]) for k in range(3)))
+    check(worst < 1e-20, "two-direction unit-Exz kernel: reversed half = the kernel of the reversed "
+                         "pair, max %.1e" % float(worst))
+
+
 def check_rot_free():
     """The rotation operator on J reproduces the free-space rotlet of a neighbour's
     stresslet, dOmega = (5/2)(a/r)^3 r^ x (E.r^) for r >= 2a (lib/rpy_kernels.h)."""
@@ -499,7 +520,8 @@ HEADER = """\
  *     + (1/4)(a/h)^5 - (5/48)(a/h)^7 (symbolic);
  *   - the code below (Horner form in s, q, e_z, shared subexpressions) = the
  *     unreduced expressions (random points, 30 digits, 1e-20);
- *   - the unit-Exz kernel = the general one at E = Exz (symbolic);
+ *   - the unit-Exz kernel = the general one at E = Exz (symbolic); its two-direction
+ *     form's reversed half = the kernel of the reversed pair (random pairs);
  *   - the rotation operator (1/2) curl_x (1 + a^2/10 lap_y) on the Oseen tensor's
  *     stresslet flow = (5/2)(a/r)^3 r^ x (E.r^) (symbolic), its self term in shear
  *     leads with -(5/16)(a/h)^3 gdot/2 (Goldman, Cox & Brenner 1967), its emitted form
@@ -532,6 +554,14 @@ FIB_WK_API void fib_wall_stresslet_raw(double ex, double ey, double ez, double q
  * work.  dU[3] = dU_i / (a Exz). */
 FIB_WK_API void fib_wall_stresslet_xz_raw(double ex, double ey, double ez, double q, double s, double dU[3]) {{
 {stxz}
+}}
+
+/* Both directions of a pair at once, sharing the geometry: dU[0..2] = the unit-Exz
+ * kernel above for target i, source j (e, q = zj/|R|, s); dU[3..5] = the same for
+ * target j, source i, whose image vector is (-ex, -ey, ez) with qi = zi/|R|. */
+FIB_WK_API void fib_wall_stresslet_xz2_raw(double ex, double ey, double ez, double q, double qi, double s,
+                                           double dU[6]) {{
+{stxz2}
 }}
 
 /* dO[3] = rotation rate of free bead i (strain-rate units) from the image of bead
@@ -601,9 +631,14 @@ def generate():
     uf = c_body(Mh, "M", bases)
     st = c_body(Uh, "dU", bases)
     stxz = c_body(Uxz, "dU", bases)
+    # Both directions of a pair in one body (the fused pass of lib/pair_kernels.c):
+    # target j, source i has the image vector (-ex, -ey, ez) and height ratio qi.
+    Urev = [u.xreplace({ex: -ex, ey: -ey, q: QI}) for u in Uxz]
+    check_pair_directions(Uxz, Urev)
+    stxz2 = c_body(Uxz + Urev, "dU", bases + (QI,))
     rot = c_body(Wh, "dO", bases)
     rotxz = c_body(Wxz, "dO", bases)
-    return HEADER.format(ver=sp.__version__, uf=uf, st=st, stxz=stxz, rot=rot, rotxz=rotxz)
+    return HEADER.format(ver=sp.__version__, uf=uf, st=st, stxz=stxz, stxz2=stxz2, rot=rot, rotxz=rotxz)
 
 
 def main():
