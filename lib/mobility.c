@@ -90,11 +90,14 @@ int fib_mobility_set_threads(fib_mobility *m, int threads) {
     m->split[t] = i;
   }
   m->split[nt] = n;
-  /* Start the thread pool now, not inside the first right-hand side. */
+  /* Start the thread pool now, not inside the first right-hand side (libgomp
+   * allocates its threads at the first region of a size), and let each thread
+   * touch its own buffer first. */
   if (nt > 1) {
 #pragma omp parallel num_threads(nt)
     {
-      (void)0;
+      int t = omp_get_thread_num();
+      if (t > 0) memset(buf + (size_t)(t - 1) * 3 * n, 0, 3 * n * sizeof *buf);
     }
   }
   return FIB_SUCCESS;
