@@ -182,6 +182,8 @@ bench:
 	@# and this machine's FMA peak (the README's performance table).
 	$(BUILD)/bench/bench_peak | tee out/bench/peak.csv
 	$(PYTHON) scripts/bench_pairs.py $(BUILD)/bench/bench_pairs --out out/bench/pairs.md
+	@# Run cost against N, explicit against implicit steppers (several fibers).
+	$(PYTHON) scripts/bench_growth.py --fibflow $(FIBFLOW) --out out/bench/growth.md
 	@# The speed/accuracy trade: its scenes are independent, so two processes
 	@# (one per core; each times its own CPU), then one merged table.
 	OPENBLAS_NUM_THREADS=1 $(BUILD)/bench/bench_trade --scenes=default --out=out/bench/trade-1.csv & p=$$!; \
