@@ -23,19 +23,19 @@
 #include "pair_dispatch.h"
 #include "wall_kernels.h"
 
-/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ft[3n] Ut[3n] E[9n] Ep[9n],
- * then the structure-of-arrays block of the fused passes (pair_dispatch.h). */
+/* Workspace layout, in doubles: xt[3n] xm[3n] b[n] Ut[3n] E[9n] Ep[9n], then the
+ * structure-of-arrays block of the fused passes (pair_dispatch.h). */
 size_t fib_wall_work_size(size_t n) {
-  return (3 * n + 3 * n + n + 3 * n + 3 * n + 9 * n + 9 * n + FIB_SOA_DOUBLES(n)) * sizeof(double);
+  return (3 * n + 3 * n + n + 3 * n + 9 * n + 9 * n + FIB_SOA_DOUBLES(n)) * sizeof(double);
 }
 
-typedef struct wall_view { double *xt, *xm, *b, *Ft, *Ut, *E, *Ep, *exz; fib_soa s; } wall_view;
+typedef struct wall_view { double *xt, *xm, *b, *Ut, *E, *Ep, *exz; fib_soa s; } wall_view;
 
 static wall_view view(const fib_mobility *m) {
   double *w = m->work;
   size_t n = m->n;
-  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 13 * n, w + 22 * n, NULL, {0}};
-  v.s = fib_soa_view(w + 31 * n, n, &v.exz);
+  wall_view v = {w, w + 3 * n, w + 6 * n, w + 7 * n, w + 10 * n, w + 19 * n, NULL, {0}};
+  v.s = fib_soa_view(w + 28 * n, n, &v.exz);
   return v;
 }
 

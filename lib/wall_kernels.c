@@ -47,14 +47,6 @@ void fib_wall_stresslet(const double xi[3], const double xj[3], const double E[9
   for (int k = 0; k < 3; k++) dU[k] *= a; /* the raw kernel returns dU/a */
 }
 
-void fib_wall_stresslet_xz(const double xi[3], const double xj[3], double Exz, double a, double dU[3]) {
-  double g[5];
-  wall_geometry(xi, xj, a, g);
-  fib_wall_stresslet_xz_raw(g[0], g[1], g[2], g[3], g[4], dU);
-  const double c = a * Exz;
-  for (int k = 0; k < 3; k++) dU[k] *= c;
-}
-
 void fib_wall_stresslet_rot(const double xi[3], const double xj[3], const double E[9], double a,
                             double dO[3]) {
   double g[5], E5[5];

@@ -88,11 +88,6 @@ void fib_wall_uf(const double xi[3], const double xj[3], double a, double M[9]);
 void fib_wall_stresslet(const double xi[3], const double xj[3], const double E[9], double a,
                         double dU[3]);
 
-/* fib_wall_stresslet for a strain with only Exz = Ezx non-zero (the strain of every
- * unidirectional flow v0_x(z)), about five times cheaper.  Mirrored to the top
- * wall the strain changes sign (P E P), so dU_top = P dU_bot(x~i, x~j; -Exz). */
-void fib_wall_stresslet_xz(const double xi[3], const double xj[3], double Exz, double a, double dU[3]);
-
 /* dO[3] = rotation rate of free bead i induced by the wall image of the stresslet
  * of bead j in the ambient strain E[9] (units of E's rate): Faxen's second law
  * (1/2) curl at xi of the image flow, the source Faxen-averaged (1 + a^2/10 lap_xj):
