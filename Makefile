@@ -46,12 +46,11 @@ WARN     += -Werror
 endif
 # The HDF5 flavour is named explicitly: the sweep needs MPI, and serial and
 # openmpi libhdf5 must never meet in one process.
-PKGS       := gsl lapacke openblas hdf5-openmpi
-PKGS_DRV   := $(PKGS) inih
+# libinih: the scene-file reader (lib/ini.c, fib_ini.h).
+PKGS       := gsl lapacke openblas hdf5-openmpi inih
 PKGS_TEST  := $(PKGS) check
-PKG_CFLAGS  = $(shell pkg-config --cflags $(PKGS_DRV) check)
+PKG_CFLAGS  = $(shell pkg-config --cflags $(PKGS) check)
 PKG_LIBS    = $(shell pkg-config --libs $(PKGS))
-PKG_LIBS_DRV  = $(shell pkg-config --libs $(PKGS_DRV))
 PKG_LIBS_TEST = $(shell pkg-config --libs $(PKGS_TEST))
 
 # OpenMP: the pair passes' threads (fib_mobility_set_threads, run.threads).
@@ -60,7 +59,7 @@ ALL_CPPFLAGS = -Iinclude -Ilib -I$(BUILD) -D_POSIX_C_SOURCE=200809L $(PKG_CFLAGS
 ALL_LDFLAGS  = -fopenmp $(SANLDFLAGS) $(LDFLAGS)
 
 LIB_SRC  := $(sort $(wildcard lib/*.c))
-DRV_COMMON := driver/scene_ini.c
+DRV_COMMON := driver/driver_util.c
 TEST_SRC := $(sort $(wildcard tests/check_*.c))
 LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/%.o)
 PIC_OBJ  := $(LIB_SRC:%.c=$(BUILD)/pic/%.o)
@@ -139,7 +138,7 @@ $(SHARED): $(PIC_OBJ)
 	ln -sf libfibflow.so.$(SOMAJOR) $(BUILD)/libfibflow.so
 
 $(FIBFLOW): $(BUILD)/driver/fibflow.o $(DRV_OBJ) $(STATIC)
-	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_DRV) -lm
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) -lm
 
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(STATIC)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) -lm
@@ -150,15 +149,11 @@ SWEEP_OBJ := $(BUILD)/driver/sweep.o
 SWEEP_PROG_OBJ := $(patsubst %.c,$(BUILD)/%.o,driver/fibflow_sweep.c driver/sweep_cli.c \
   driver/sweep_agree.c driver/sweep_wire.c driver/sweep_farm.c driver/sweep_file.c driver/sweep_dry.c)
 $(FIBFLOW_SWEEP): $(SWEEP_PROG_OBJ) $(SWEEP_OBJ) $(DRV_OBJ) $(STATIC)
-	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_DRV) $(shell pkg-config --libs ompi-c) -lm
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) $(shell pkg-config --libs ompi-c) -lm
 
 # The sweep-expansion test links the MPI-free sweep module and the INI reader.
 $(BUILD)/tests/check_sweep: $(BUILD)/tests/check_sweep.o $(SWEEP_OBJ) $(DRV_OBJ) $(STATIC)
-	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
-
-# The INI-reader test links the driver module it tests.
-$(BUILD)/tests/check_scene_ini: $(BUILD)/tests/check_scene_ini.o $(DRV_OBJ) $(STATIC)
-	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) $(shell pkg-config --libs inih) -lm
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS_TEST) -lm
 
 $(UTILS): $(BUILD)/tests/util_%: $(BUILD)/tests/util_%.o $(STATIC)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) -lm
@@ -227,12 +222,19 @@ valgrind: tests
 	    $$t; \
 	done
 
+# Programs linked against a PREFIX install find the shared library without
+# LD_LIBRARY_PATH: the .pc's Libs carry -Wl,-rpath,LIBDIR, except for PREFIX=/usr
+# (the dynamic linker's own directories).  RPATH=0 leaves it out.
+RPATH ?= $(if $(filter /usr,$(prefix)),0,1)
+comma := ,
+PC_RPATH_FLAG := $(if $(filter 1,$(RPATH)), -Wl$(comma)-rpath$(comma)$${libdir})
+
 $(BUILD)/fibflow.pc: Makefile
 	@mkdir -p $(BUILD)
 	printf '%s\n' 'prefix=$(prefix)' 'libdir=$(LIBDIR)' 'includedir=$(INCDIR)' '' \
 	  'Name: fibflow' 'Description: Flexible fibers in Stokes flow between walls' \
-	  'Version: $(VERSION)' 'Requires: gsl hdf5-openmpi' 'Requires.private: lapacke openblas' \
-	  'Libs: -L$${libdir} -lfibflow' 'Libs.private: -lgomp -lm' 'Cflags: -I$${includedir}' > $@
+	  'Version: $(VERSION)' 'Requires: gsl hdf5-openmpi' 'Requires.private: lapacke openblas inih' \
+	  'Libs: -L$${libdir}$(PC_RPATH_FLAG) -lfibflow' 'Libs.private: -lgomp -lm' 'Cflags: -I$${includedir}' > $@
 
 # The .pc is generated at install time so it records the install PREFIX.
 install: all

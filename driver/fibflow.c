@@ -7,7 +7,7 @@
  *   fibflow --help | --version
  *
  * A thin layer over the library (style.md): read and validate the scene
- * (scene_ini), create the output, run, report.  Exit status: 0 when the run
+ * (fib_ini), create the output, run, report.  Exit status: 0 when the run
  * ended with a recorded status (whichever: t-end, wall-contact, interrupted,
  * ...), 2 for bad input of any kind -- then one line on stderr and nothing
  * written --, 1 for an internal failure.  The output is written as OUT.part
@@ -34,7 +34,8 @@
 #include <gsl/gsl_errno.h>
 #include <hdf5.h>
 #include "fibflow.h"
-#include "scene_ini.h"
+#include "fib_ini.h"
+#include "driver_util.h"
 
 #define MOBILITY_BEADS_MAX 1000 /* the dense matrix has 9 B^2 entries */
 
@@ -214,18 +215,18 @@ static void print_help(void) {
 /* ---- the scene ------------------------------------------------------------- */
 
 /* Read, override and validate; on error print the one line and return 1 or 2. */
-static int load_scene(const options *o, scene_ini **out) {
+static int load_scene(const options *o, fib_ini **out) {
   char msg[2048];
-  scene_ini *ini = scene_ini_alloc();
+  fib_ini *ini = fib_ini_alloc();
   if (!ini) return driver_say(EXIT_INTERNAL, "fibflow: out of memory");
-  int st = o->scene_file ? scene_ini_read_file(ini, o->scene_file, msg, sizeof msg)
-                         : scene_ini_read_text(ini, default_scene_name, default_scene, msg,
+  int st = o->scene_file ? fib_ini_read_file(ini, o->scene_file, msg, sizeof msg)
+                         : fib_ini_read_text(ini, default_scene_name, default_scene, msg,
                                                sizeof msg);
-  for (size_t i = 0; !st && i < o->n_sets; i++) st = scene_ini_set_arg(ini, o->sets[i], msg, sizeof msg);
-  if (!st && o->out) st = scene_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg);
-  if (!st) st = scene_ini_validate(ini, msg, sizeof msg);
+  for (size_t i = 0; !st && i < o->n_sets; i++) st = fib_ini_set_arg(ini, o->sets[i], msg, sizeof msg);
+  if (!st && o->out) st = fib_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg);
+  if (!st) st = fib_ini_validate(ini, msg, sizeof msg);
   if (st) {
-    scene_ini_free(ini);
+    fib_ini_free(ini);
     return driver_say(driver_exit_code(st), "%s", msg);
   }
   *out = ini;
@@ -234,8 +235,8 @@ static int load_scene(const options *o, scene_ini **out) {
 
 /* ---- fibflow mobility ------------------------------------------------------ */
 
-static int print_mobility(const options *o, scene_ini *ini) {
-  const fib_scene *s = scene_ini_scene(ini);
+static int print_mobility(const options *o, fib_ini *ini) {
+  const fib_scene *s = fib_ini_scene(ini);
   char msg[1024];
   size_t B = fib_scene_beads(s), d = 3 * B;
   if (B > MOBILITY_BEADS_MAX) {
@@ -381,8 +382,8 @@ typedef struct origin_run {
   const char *input;      /* /parameters/scene_input of the new file */
 } origin_run;
 
-static int run_scene(const options *o, scene_ini *ini, const char *command_line, const origin_run *from) {
-  const fib_scene *s = scene_ini_scene(ini);
+static int run_scene(const options *o, fib_ini *ini, const char *command_line, const origin_run *from) {
+  const fib_scene *s = fib_ini_scene(ini);
   char msg[1024], why[1024];
   int st;
   /* Allocate the run before anything is created: a scene the run cannot
@@ -393,7 +394,7 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line,
     fib_run_free(run);
     return driver_say(driver_exit_code(st), "fibflow: --continue %s: %s", o->cont, msg);
   }
-  char *resolved = scene_ini_resolved_text(s, "fibflow: the resolved scene of this run (fibflow FILE reruns it)", NULL);
+  char *resolved = fib_ini_resolved_text(s, "fibflow: the resolved scene of this run (fibflow FILE reruns it)", NULL);
   if (!resolved) {
     fib_run_free(run);
     return driver_say(EXIT_BAD_INPUT, "fibflow: the scene cannot be written back as INI text (a word with a newline, "
@@ -402,13 +403,13 @@ static int run_scene(const options *o, scene_ini *ini, const char *command_line,
 
   /* From here a signal ends the run properly instead of killing the process. */
   install_signals();
-  fib_provenance prov = {command_line, resolved, from ? from->input : scene_ini_text(ini)};
+  fib_provenance prov = {command_line, resolved, from ? from->input : fib_ini_text(ini)};
   fib_h5 *w = fib_h5_create(s->output_file, o->force ? FIB_OUTPUT_FORCE : 0, s, &prov, &st,
                             why, sizeof why);
   free(resolved);
   if (!w) {
     fib_run_free(run);
-    scene_ini_report(ini, "output.file", st, why, msg, sizeof msg);
+    fib_ini_report(ini, "output.file", st, why, msg, sizeof msg);
     return driver_say(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
   }
   driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
@@ -474,7 +475,7 @@ static int append_line(char **buf, const char *a, const char *b) {
  * fibflow-sweep's equivalent.* and unknown names are skipped or refused by
  * the setter. */
 typedef struct attr_walk {
-  scene_ini *ini;
+  fib_ini *ini;
   char *msg;
   size_t len;
   int st;
@@ -510,11 +511,11 @@ static herr_t set_one_attribute(hid_t loc, const char *name, const H5A_info_t *i
     aw->st = fib_error_raise(FIB_EIO, aw->msg, aw->len, "/parameters@%s: cannot read it as a scene value", name);
     return 1;
   }
-  aw->st = scene_ini_set_arg(aw->ini, arg, aw->msg, aw->len);
+  aw->st = fib_ini_set_arg(aw->ini, arg, aw->msg, aw->len);
   return aw->st ? 1 : 0;
 }
 
-static int set_from_attributes(scene_ini *ini, hid_t par, char *msg, size_t len) {
+static int set_from_attributes(fib_ini *ini, hid_t par, char *msg, size_t len) {
   attr_walk aw = {ini, msg, len, FIB_SUCCESS};
   hsize_t idx = 0;
   if (H5Aiterate2(par, H5_INDEX_NAME, H5_ITER_INC, &idx, set_one_attribute, &aw) < 0 && !aw.st)
@@ -534,7 +535,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
   if (file < 0) return driver_say(EXIT_BAD_INPUT, "fibflow: %s %s: cannot open it as HDF5", opt, q);
   int code = 0, st;
   char *text = NULL, *input = NULL, *status = NULL, path[64];
-  scene_ini *ini = NULL;
+  fib_ini *ini = NULL;
   fib_run_state *state = NULL;
   int sweep = H5Lexists(file, "runs", H5P_DEFAULT) > 0;
   if (sweep && o->cont) {
@@ -576,7 +577,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
   /* The stored scene, then the overrides of this command. */
   char name[FIB_PATH_MAX + 128];
   snprintf(name, sizeof name, "%s:%s%sparameters/scene_text", in, path, sweep ? "/" : "");
-  if (!(ini = scene_ini_alloc())) {
+  if (!(ini = fib_ini_alloc())) {
     code = driver_say(EXIT_INTERNAL, "fibflow: out of memory");
     goto out;
   }
@@ -585,7 +586,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
     text = NULL;
     st = set_from_attributes(ini, par, msg, sizeof msg);
   } else {
-    st = scene_ini_read_text(ini, name, text, msg, sizeof msg);
+    st = fib_ini_read_text(ini, name, text, msg, sizeof msg);
   }
   if (st) {
     code = driver_say(driver_exit_code(st), "fibflow: %s %s: the stored scene does not read back: %s", opt, q, msg);
@@ -613,7 +614,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
         goto out;
       }
     }
-    if ((st = scene_ini_set_arg(ini, o->sets[i], msg, sizeof msg))) {
+    if ((st = fib_ini_set_arg(ini, o->sets[i], msg, sizeof msg))) {
       code = driver_say(driver_exit_code(st), "%s", msg);
       goto out;
     }
@@ -623,7 +624,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
     }
   }
   if (o->out) {
-    if ((st = scene_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg))) {
+    if ((st = fib_ini_set_option(ini, "-o", "output.file", o->out, msg, sizeof msg))) {
       code = driver_say(driver_exit_code(st), "%s", msg);
       goto out;
     }
@@ -632,11 +633,11 @@ static int continue_or_replay(const options *o, const char *command_line) {
       goto out;
     }
   }
-  if ((st = scene_ini_validate(ini, msg, sizeof msg))) {
+  if ((st = fib_ini_validate(ini, msg, sizeof msg))) {
     code = driver_say(driver_exit_code(st), "%s", msg);
     goto out;
   }
-  const fib_scene *s = scene_ini_scene(ini);
+  const fib_scene *s = fib_ini_scene(ini);
   if (same_file(s->output_file, in)) {
     char qo[FIB_PATH_MAX + 16];
     fib_output_quote(s->output_file, qo, sizeof qo);
@@ -677,7 +678,7 @@ static int continue_or_replay(const options *o, const char *command_line) {
   code = run_scene(o, ini, command_line, &from);
 out:
   fib_run_state_free(state);
-  scene_ini_free(ini);
+  fib_ini_free(ini);
   free(text);
   free(input);
   free(status);
@@ -716,24 +717,24 @@ int main(int argc, char **argv) {
     return fflush(stdout) ? EXIT_INTERNAL : 0;
   }
   if (o.cont || o.replay) {
-    char *cl = scene_ini_command_line(argc, argv);
+    char *cl = driver_command_line(argc, argv);
     code = cl ? continue_or_replay(&o, cl) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
     free(cl);
     free(o.sets);
     return code;
   }
-  scene_ini *ini = NULL;
+  fib_ini *ini = NULL;
   code = load_scene(&o, &ini);
   if (!code) {
     if (o.mobility) {
       code = print_mobility(&o, ini);
     } else {
-      char *cl = scene_ini_command_line(argc, argv);
+      char *cl = driver_command_line(argc, argv);
       code = cl ? run_scene(&o, ini, cl, NULL) : driver_say(EXIT_INTERNAL, "fibflow: out of memory");
       free(cl);
     }
   }
-  scene_ini_free(ini);
+  fib_ini_free(ini);
   free(o.sets);
   return code;
 }

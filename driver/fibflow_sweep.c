@@ -157,11 +157,11 @@ int main(int argc, char **argv) {
   text[tlen] = '\0';
 
   /* Every rank parses and validates the whole sweep. */
-  scene_ini *ini = scene_ini_alloc();
+  fib_ini *ini = fib_ini_alloc();
   sweep *sw = sweep_alloc();
   msg[0] = '\0';
   if (!ini || !sw || sweep_attach(sw, ini)) st = fib_error_raise(FIB_ENOMEM, msg, sizeof msg, PROG ": out of memory");
-  else st = scene_ini_read_text(ini, opt.sweep_file, text, msg, sizeof msg);
+  else st = fib_ini_read_text(ini, opt.sweep_file, text, msg, sizeof msg);
   /* A dry run of a huge sweep lists its runs as it builds them (nothing kept
    * per run); everything else holds every run's validated scene. */
   int stream = 0;
@@ -170,8 +170,8 @@ int main(int argc, char **argv) {
   else if (!st) st = sweep_expand(sw, ini, opt.sweep_file, msg, sizeof msg);
   const char *out_path = opt.out;
   const char *osrc = NULL;
-  if (!st && !out_path && scene_ini_origin(ini, "output.file", &osrc, NULL, NULL))
-    out_path = scene_ini_scene(ini)->output_file;
+  if (!st && !out_path && fib_ini_origin(ini, "output.file", &osrc, NULL, NULL))
+    out_path = fib_ini_scene(ini)->output_file;
   if (!st && !out_path && !opt.dry_run)
     st = fib_error_raise(FIB_EVALUE, msg, sizeof msg, PROG ": no output file: give -o OUT.h5");
   code = fs_agree(st ? driver_exit_code(st) : 0, msg);
@@ -227,7 +227,7 @@ int main(int argc, char **argv) {
   install_signals();
 
   if (fs_rank == 0) {
-    char *cl = scene_ini_command_line(argc, argv);
+    char *cl = driver_command_line(argc, argv);
     size_t nq = 0, before = 0;
     for (size_t q = 0; q < n; q++)
       if (!out.done[order[q]]) order[nq++] = order[q];
@@ -289,7 +289,7 @@ cleanup2:
   free(out.done);
 cleanup:
   sweep_free(sw);
-  scene_ini_free(ini);
+  fib_ini_free(ini);
   free(text);
 finalize:
   MPI_Finalize();

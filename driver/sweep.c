@@ -235,10 +235,10 @@ static int on_zip(void *ctx, const char *section, const char *name, const char *
   return FIB_SUCCESS;
 }
 
-int sweep_attach(sweep *sw, scene_ini *ini) {
+int sweep_attach(sweep *sw, fib_ini *ini) {
   if (!sw || !ini) return FIB_EINVAL;
-  int st = scene_ini_allow_section(ini, "sweep", on_sweep, sw);
-  return st ? st : scene_ini_allow_section(ini, "sweep.zip", on_zip, sw);
+  int st = fib_ini_allow_section(ini, "sweep", on_sweep, sw);
+  return st ? st : fib_ini_allow_section(ini, "sweep.zip", on_zip, sw);
 }
 
 /* ---- resolved values, ids ------------------------------------------------ */
@@ -409,7 +409,7 @@ static int check_repeats(const sweep *sw, char *msg, size_t len) {
 
 /* Report a validation failure of run r: at the place where the offending key
  * (or, for fiber.K.x, the fiber.x it inherits) was given. */
-static int report_run(const sweep *sw, const scene_ini *ini, const char *file, size_t r,
+static int report_run(const sweep *sw, const fib_ini *ini, const char *file, size_t r,
                       int st, const char *bad, const char *why, char *msg, size_t len) {
   char point[240], sv[80], parent[80] = "";
   sweep_point_text(sw, r, point, sizeof point);
@@ -429,7 +429,7 @@ static int report_run(const sweep *sw, const scene_ini *ini, const char *file, s
   for (int c = 0; c < 2; c++) {
     const char *src, *val;
     int line;
-    if (cand[c][0] && scene_ini_origin(ini, cand[c], &src, &line, &val) && line > 0)
+    if (cand[c][0] && fib_ini_origin(ini, cand[c], &src, &line, &val) && line > 0)
       return fib_error_raise(st, msg, len, "%s:%d: %s = %s: %s (run %zu of %zu: %s)", src, line,
                              cand[c], show(val, sv, sizeof sv), reason_of(why, bad), r + 1,
                              sw->n_runs, point);
@@ -477,10 +477,10 @@ int sweep_count(sweep *sw, const char *file, char *msg, size_t len) {
   return FIB_SUCCESS;
 }
 
-int sweep_build(sweep *sw, const scene_ini *ini, const char *file, size_t r, fib_scene **out,
+int sweep_build(sweep *sw, const fib_ini *ini, const char *file, size_t r, fib_scene **out,
                 char id[SWEEP_ID_LEN], char *msg, size_t len) {
   *out = NULL;
-  const fib_scene *base = scene_ini_scene(ini);
+  const fib_scene *base = fib_ini_scene(ini);
   char why[1024], bad[64], sv[80];
   int st = FIB_SUCCESS;
   fib_scene *s = fib_scene_clone(base);
@@ -529,7 +529,7 @@ int sweep_build(sweep *sw, const scene_ini *ini, const char *file, size_t r, fib
   return FIB_SUCCESS;
 }
 
-int sweep_expand(sweep *sw, const scene_ini *ini, const char *file, char *msg, size_t len) {
+int sweep_expand(sweep *sw, const fib_ini *ini, const char *file, char *msg, size_t len) {
   if (!sw || !ini || !file) return fib_error_raise(FIB_EINVAL, msg, len, "sweep_expand: NULL argument");
   if (sw->scene) return fib_error_raise(FIB_EINVAL, msg, len, "sweep_expand: called twice");
   int st = sweep_count(sw, file, msg, len);

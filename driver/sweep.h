@@ -1,7 +1,7 @@
 /* sweep.h -- sweep files: [sweep] and [sweep.zip] expanded into validated runs.
  *
  * Not library API, and free of MPI (so it is unit-tested in tests/check_sweep.c):
- * fibflow-sweep reads a sweep file with scene_ini (the base scene: the same
+ * fibflow-sweep reads a sweep file with fib_ini (the base scene: the same
  * keys as fibflow) plus two sections registered here (doc/model.md section 10):
  *
  *   [sweep]              each key a scene key, each value a comma-separated list
@@ -26,7 +26,7 @@
  * every rank, every run of the program and whatever the dispatch order.  Two
  * runs that resolve to the same scene are an error (the id names the scene).
  *
- * Errors are one line in the caller's buffer, in scene_ini's forms
+ * Errors are one line in the caller's buffer, in fib_ini's forms
  * ("FILE:LINE: KEY = VALUE: reason"); nothing here prints or exits.
  */
 #ifndef SWEEP_H
@@ -35,7 +35,8 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "fib_scene.h"
-#include "scene_ini.h"
+#include "fib_ini.h"
+#include "driver_util.h"
 
 #define SWEEP_ID_LEN 17          /* 16 hex digits + NUL */
 #define SWEEP_RUNS_MAX 1000000   /* more is almost certainly a typo */
@@ -56,7 +57,7 @@ void sweep_free(sweep *sw);
  * (not output.file) with non-empty comma-separated lists whose every item
  * fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
  * list of at least two distinct names.  FIB_SUCCESS, FIB_EINVAL, FIB_ENOMEM. */
-int sweep_attach(sweep *sw, scene_ini *ini);
+int sweep_attach(sweep *sw, fib_ini *ini);
 
 /* After the file is read: check the zip group (every name a key of [sweep],
  * equal list lengths), expand the product over the base scene of ini, validate
@@ -64,7 +65,7 @@ int sweep_attach(sweep *sw, scene_ini *ini);
  * compute ids and refuse duplicate runs.  `file` names the sweep file in
  * messages.  Statuses: FIB_SUCCESS, FIB_EKEY, FIB_EVALUE, FIB_ERANGE,
  * FIB_EGEOMETRY, FIB_ENAME, FIB_EREFUSED, FIB_ENOMEM. */
-int sweep_expand(sweep *sw, const scene_ini *ini, const char *file, char *msg, size_t len);
+int sweep_expand(sweep *sw, const fib_ini *ini, const char *file, char *msg, size_t len);
 
 /* The first part of sweep_expand alone, for listing a sweep too big to hold
  * (--dry-run streams beyond SWEEP_LIST_MAX runs): check the zip group and the
@@ -76,7 +77,7 @@ int sweep_count(sweep *sw, const char *file, char *msg, size_t len);
 /* Run r (< sweep_runs) built, validated and refused as by sweep_expand (but
  * not checked against the other runs for duplicates): *scene (allocated;
  * fib_scene_free) and its id.  NULL *scene and a status on failure. */
-int sweep_build(sweep *sw, const scene_ini *ini, const char *file, size_t r, fib_scene **scene,
+int sweep_build(sweep *sw, const fib_ini *ini, const char *file, size_t r, fib_scene **scene,
                 char id[SWEEP_ID_LEN], char *msg, size_t len);
 
 /* Number of runs (after sweep_expand or sweep_count). */

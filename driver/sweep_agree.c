@@ -23,9 +23,9 @@ int fs_agree(int code, const char *msg) {
   return cmax;
 }
 
-/* Rank 0 reads the sweep file (scene_ini_load_text: the same checks as a scene file) and
+/* Rank 0 reads the sweep file (fib_ini_load_text: the same checks as a scene file) and
  * broadcasts it, so every rank parses the same bytes. */
 int fs_read_sweep_text(const char *path, char **text, char *msg, size_t len) {
-  return scene_ini_load_text(path, "sweep file", text, NULL, msg, len);
+  return fib_ini_load_text(path, "sweep file", text, NULL, msg, len);
 }
 

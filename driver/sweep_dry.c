@@ -45,7 +45,7 @@ void fs_print_runs(const sweep *sw, const size_t *order, const char *done) {
 
 static int by_str(const void *a, const void *b) { return strcmp(a, b); }
 
-int fs_stream_runs(sweep *sw, const scene_ini *ini, const char *file, const char *resume_path,
+int fs_stream_runs(sweep *sw, const fib_ini *ini, const char *file, const char *resume_path,
                    const char *text, char *msg, size_t len) {
   size_t n = sweep_runs(sw), nk = sweep_keys(sw), nid = 0;
   char (*ids)[SWEEP_ID_LEN] = NULL;

@@ -435,7 +435,7 @@ int fs_write_run(outfile *o, const sweep *sw, const result *R, const char *text,
    * writes without -o, the same whatever the sweep file is called. */
   char own[SWEEP_ID_LEN + 4];
   snprintf(own, sizeof own, "%s.h5", id);
-  char *resolved = scene_ini_resolved_text(s, "fibflow-sweep: the resolved scene of this run", own);
+  char *resolved = fib_ini_resolved_text(s, "fibflow-sweep: the resolved scene of this run", own);
   if (!resolved) {
     free(scene_text);
     fib_error_raise(FIB_ENOMEM, msg, len, PROG ": out of memory");

@@ -11,7 +11,8 @@
 #include <hdf5.h>
 
 #include "fibflow.h"
-#include "scene_ini.h"
+#include "fib_ini.h"
+#include "driver_util.h"
 #include "sweep.h"
 
 #define CHUNK_BYTES (1 << 28) /* 256 MiB per MPI message: far inside int counts */
@@ -125,7 +126,7 @@ void fs_print_runs(const sweep *sw, const size_t *order, const char *done);
  * runs), each run built and validated as it is printed, in memory that does
  * not grow with the runs; with resume_path, the state of each run in that
  * file.  Exit codes 0, 1, 2 with msg (the first invalid run stops it). */
-int fs_stream_runs(sweep *sw, const scene_ini *ini, const char *file, const char *resume_path,
+int fs_stream_runs(sweep *sw, const fib_ini *ini, const char *file, const char *resume_path,
                    const char *text, char *msg, size_t len);
 
 #endif

@@ -11,6 +11,10 @@
 #include "fib_flow.h"
 #include "fib_scene.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* X(enum suffix, output name, meaning) */
 #define FIB_OBS_LIST(X)                                                          \
   X(Z_MID, "z_mid", "z of the middle bead (mean of beads N/2, N/2+1 for even N)") \
@@ -58,5 +62,9 @@ double fib_diag_slope(const double *x, const double *y, size_t n);
  * it needs and how to get them (run.max_flips), or "" when it has one.  Static
  * storage; does not allocate. */
 const char *fib_diag_dz_per_tau_note(size_t n_flips);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

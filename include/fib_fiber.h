@@ -20,6 +20,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Elastic parameters of one fiber (caller-owned plain data). */
 typedef struct fib_fiber {
   size_t n;      /* number of beads N >= 2 */
@@ -49,5 +53,9 @@ int fib_fiber_forces(const fib_fiber *f, const double *r, double *F);
  * block-tridiagonal-plus-one (bending couples beads two apart).
  * Returns FIB_SUCCESS or FIB_ENONFINITE (zero-length bond).  Does not allocate. */
 int fib_fiber_jacobian(const fib_fiber *f, const double *r, double *J, size_t ld);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

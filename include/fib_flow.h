@@ -14,6 +14,10 @@
 #ifndef FIB_FLOW_H
 #define FIB_FLOW_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct fib_flow fib_flow;
 
 /* One family of ambient flows. */
@@ -52,5 +56,9 @@ void fib_flow_strain(const fib_flow *f, const double r[3], double E[9]);
 
 /* Vorticity omega0 = curl v0 at r[3] (v_m/d). */
 void fib_flow_vorticity(const fib_flow *f, const double r[3], double w[3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

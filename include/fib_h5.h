@@ -17,6 +17,10 @@
 #ifndef FIB_H5_H
 #define FIB_H5_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Name of the attribute that carries fibflow's units ("d", "d/v_m", ...) on every
  * dataset it writes.  Not H5MD's own `unit`: MDAnalysis's H5MD reader rejects unit
  * strings it does not know (it knows none of fibflow's reduced units) even with
@@ -140,5 +144,9 @@ int fib_h5_read_frames(hid_t root, int (*frame)(void *ctx, const fib_frame *fr),
 /* A fixed-length string type of n bytes (NUL-terminated, ASCII or UTF-8) for
  * reading and writing such strings; the caller closes it (H5Tclose).  < 0 on failure. */
 hid_t fib_h5_string_type(size_t n, int utf8);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -16,6 +16,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* 1 when this CPU (and build) can run the variant `name`, else 0 (also for
  * unknown names). */
 int fib_isa_supported(const char *name);
@@ -32,5 +36,9 @@ int fib_isa_from_env(char *msg, size_t len);
 
 /* The variant in use ("scalar", "avx2", "avx512"); static string. */
 const char *fib_isa_name(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -22,6 +22,10 @@
 #include "fib_flow.h"
 #include "fib_scene.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Capability flags (fib_mobility_type.caps). */
 #define FIB_MOB_PAIR      0x01u /* has bead-bead (pair) terms */
 #define FIB_MOB_STRESSLET 0x02u /* includes the bead-stresslet coupling */
@@ -142,5 +146,26 @@ int fib_mobility_assemble(const fib_mobility *m, const double *r, double *M);
 /* FIB_SUCCESS when the rung accepts the scene, else FIB_EREFUSED and msg. */
 int fib_mobility_accepts(const fib_mobility_type *T, const fib_scene *s, char *msg,
                          size_t len);
+
+/* The ambient flow of scene s (flow.type, flow.vm, flow.shear_rate and the
+ * channel width channel.h, doc/model.md section 2) into *flow.  s is borrowed
+ * and should be validated.  FIB_SUCCESS, FIB_EINVAL (NULL argument), FIB_ENAME
+ * (an unknown flow type) with a one-line msg. */
+int fib_scene_flow(const fib_scene *s, fib_flow *flow, char *msg, size_t len);
+
+/* The mobility of a validated scene in one call: its rung (model.rung as
+ * resolved by fib_scene_validate), for all fib_scene_beads(s) beads, with the
+ * scene's channel and ambient flow (fib_scene_flow; the instance holds a copy,
+ * m->flow), the rung's own keys applied (fib_mobility_configure) and
+ * run.threads (fib_mobility_set_threads).  Beads are ordered fiber by fiber
+ * (fib_scene_first_bead).  Newly allocated: free it with fib_mobility_free.
+ * NULL on failure with *status (may be NULL) and a one-line msg: FIB_EINVAL
+ * (s NULL or not validated), FIB_EREFUSED (the rung refuses the scene),
+ * FIB_ENAME, FIB_ENOMEM, or the rung's status for its keys' values. */
+fib_mobility *fib_scene_mobility(const fib_scene *s, int *status, char *msg, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -23,6 +23,10 @@
 #include <stddef.h>
 #include <gsl/gsl_odeiv2.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The ODE.  Callbacks return 0 on success; > 0 when the state is not allowed,
  * the value being the end code (FIB_END_*, e.g. FIB_END_NON_FINITE) to report
  * if the integrator cannot get past it by retrying smaller steps (the barrier
@@ -122,5 +126,9 @@ int fib_ode_stepper_implicit(const char *name);
  * entry and frees them on return. */
 int fib_ode_run(const fib_ode_problem *p, const fib_ode_opts *o, const fib_ode_hooks *h,
                 double *y, fib_ode_result *res, char *msg, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -38,6 +38,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Flags of fib_output_claim. */
 #define FIB_OUTPUT_FORCE 1u    /* replace a non-fibflow PATH; overwrite a stale PATH.part */
 #define FIB_OUTPUT_IN_PLACE 2u /* the caller writes PATH itself (no .part, no rename) */
@@ -85,5 +89,9 @@ int fib_output_is_fibflow(const char *path, char *msg, size_t len);
  * as \xNN, and every control character too, so a message stays one line
  * whatever a file name or value contains.  Returns buf. */
 char *fib_output_quote(const char *s, char *buf, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

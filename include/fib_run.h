@@ -20,6 +20,10 @@
 #include "fib_mobility.h"
 #include "fib_fiber.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* One output frame, borrowed by the sink for the duration of the call. */
 typedef struct fib_frame {
   long step;             /* accepted steps so far */
@@ -170,5 +174,9 @@ int fib_run_resume(fib_run *run, const fib_run_state *st, char *msg, size_t len)
 
 /* The summary (valid after fib_run_execute, owned by the run). */
 const fib_run_summary *fib_run_get_summary(const fib_run *run);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -17,6 +17,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define FIB_BEAD_RADIUS 0.5 /* a = d/2 */
 #define FIB_WORD_MAX 32
 #define FIB_PATH_MAX 1024
@@ -198,5 +202,9 @@ void fib_scene_initial_positions(const fib_scene *s, double *r);
  * beads, consecutive beads at one place), FIB_ENOMEM.  msg is the reason
  * alone (the caller names the key). */
 int fib_scene_read_beads(const char *spec, size_t fiber, double **r, size_t *n, char *msg, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

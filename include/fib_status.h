@@ -14,6 +14,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* X(enum name, value, message) */
 #define FIB_STATUS_LIST(X)                                              \
   X(FIB_SUCCESS, 0, "success")                                          \
@@ -88,5 +92,9 @@ int fib_end_is_normal(int end);
 
 /* The end code of a word, or -1. */
 int fib_end_lookup(const char *word);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -1,5 +1,7 @@
 /* fibflow.h -- umbrella header of libfibflow: flexible fibers in Stokes flow.
- * See README.md and the per-module headers for units, layouts and statuses. */
+ * See README.md and the per-module headers for units, layouts and statuses.
+ * Every header declares its functions extern "C", so C++ programs include
+ * them as they are. */
 #ifndef FIBFLOW_H
 #define FIBFLOW_H
 
@@ -8,6 +10,7 @@
 #include "fib_fiber.h"
 #include "fib_flow.h"
 #include "fib_scene.h"
+#include "fib_ini.h"
 #include "fib_mobility.h"
 #include "fib_isa.h"
 #include "fib_ode.h"

@@ -165,3 +165,48 @@ int fib_strain_is_xz(const double E[9]) {
   return E[0] == 0.0 && E[1] == 0.0 && E[3] == 0.0 && E[4] == 0.0 && E[5] == 0.0 && E[7] == 0.0 &&
          E[8] == 0.0 && E[2] == E[6];
 }
+
+/* ---- a scene's flow and mobility ----------------------------------------- */
+
+int fib_scene_flow(const fib_scene *s, fib_flow *flow, char *msg, size_t len) {
+  if (!s || !flow) return fib_error_raise(FIB_EINVAL, msg, len, "fib_scene_flow: NULL scene or flow");
+  const fib_flow_type *T = fib_flow_lookup(s->flow_type);
+  if (!T) return fib_error_raise(FIB_ENAME, msg, len, "flow.type = %s: unknown flow", s->flow_type);
+  memset(flow, 0, sizeof *flow);
+  flow->type = T;
+  flow->vm = s->vm;
+  flow->shear_rate = s->shear_rate;
+  flow->h = s->h;
+  return FIB_SUCCESS;
+}
+
+fib_mobility *fib_scene_mobility(const fib_scene *s, int *status, char *msg, size_t len) {
+  int st;
+  fib_mobility *m = NULL;
+  fib_flow flow;
+  const fib_mobility_type *T = NULL;
+  if (!s || !s->rung_resolved[0]) {
+    st = fib_error_raise(FIB_EINVAL, msg, len, "fib_scene_mobility: %s",
+                         s ? "the scene was not validated (fib_scene_validate)" : "NULL scene");
+    goto done;
+  }
+  if (!(T = fib_mobility_lookup(s->rung_resolved))) {
+    st = fib_error_raise(FIB_ENAME, msg, len, "model.rung = %s: not a registered rung", s->rung_resolved);
+    goto done;
+  }
+  if ((st = fib_mobility_accepts(T, s, msg, len)) || (st = fib_scene_flow(s, &flow, msg, len))) goto done;
+  if (!(m = fib_mobility_alloc(T, fib_scene_beads(s), s->walls, s->h, &flow))) {
+    st = fib_error_raise(FIB_ENOMEM, msg, len, "out of memory for model.rung = %s", T->name);
+    goto done;
+  }
+  if ((st = fib_mobility_configure(m, s, msg, len))) goto done;
+  if ((st = fib_mobility_set_threads(m, (int)s->threads)))
+    fib_error_raise(st, msg, len, "run.threads = %ld: cannot set up the threads", s->threads);
+done:
+  if (st) {
+    fib_mobility_free(m);
+    m = NULL;
+  }
+  if (status) *status = st;
+  return m;
+}

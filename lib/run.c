@@ -150,20 +150,11 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->planar = fib_scene_is_planar(s) && strcmp(s->planar, "auto") == 0;
   run->nq = (run->planar ? 2 : 3) * run->B;
   run->dim = run->nq + run->nf;
-  const fib_mobility_type *T = fib_mobility_lookup(s->rung_resolved);
-  if (!T) {
-    st = fib_error_raise(FIB_ENAME, msg, len, "model.rung = %s: not a registered rung (was the scene validated?)",
-                         s->rung_resolved);
-    goto fail_quiet;
-  }
-  run->flow.type = fib_flow_lookup(s->flow_type);
-  if (!run->flow.type) {
-    st = fib_error_raise(FIB_ENAME, msg, len, "flow.type = %s: unknown flow", s->flow_type);
-    goto fail_quiet;
-  }
-  run->flow.vm = s->vm;
-  run->flow.shear_rate = s->shear_rate;
-  run->flow.h = s->h;
+  /* The scene's flow and rung, its own keys and threads (fib_scene_mobility). */
+  run->mob = fib_scene_mobility(s, &st, msg, len);
+  if (!run->mob) goto fail_quiet;
+  const fib_mobility_type *T = run->mob->type;
+  run->flow = run->mob->flow;
   run->fib = calloc(run->nf, sizeof *run->fib);
   run->first = calloc(run->nf, sizeof *run->first);
   run->F = calloc(3 * run->B, sizeof *run->F);
@@ -180,13 +171,6 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->st_y = calloc(run->dim, sizeof *run->st_y);
   run->st_lag = calloc(6 * run->nf, sizeof *run->st_lag);
   run->side = calloc(run->nf, sizeof *run->side);
-  run->mob = fib_mobility_alloc(T, run->B, s->walls, s->h, &run->flow);
-  /* The rung reads its own scene keys (e.g. lub's cutoffs). */
-  if (run->mob && (st = fib_mobility_configure(run->mob, s, msg, len))) goto fail_quiet;
-  if (run->mob && (st = fib_mobility_set_threads(run->mob, (int)s->threads))) {
-    fib_error_raise(st, msg, len, "run.threads = %ld: cannot set up the threads", s->threads);
-    goto fail_quiet;
-  }
   /* One thread policy: OpenBLAS (the implicit steppers' dense algebra) gets the
    * pair passes' count unless the user set its own variable. */
   if (run->mob && !getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(fib_mobility_threads(run->mob));

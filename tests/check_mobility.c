@@ -648,6 +648,52 @@ START_TEST(test_error_paths) {
 }
 END_TEST
 
+/* fib_scene_mobility: the scene's rung, beads and flow in one call.  Oracles:
+ * the free-draining rung's ambient velocity is the Faxen law of plane
+ * Poiseuille flow, v0 + (a^2/6) lap v0 = 4 vm z (h - z)/h^2 - vm/(3 h^2) at
+ * a = 1/2, and its mobility is mu0 = 1/3 on the diagonal (doc/model.md 3). */
+START_TEST(test_scene_mobility) {
+  char msg[256], bad[64];
+  int st = -1;
+  fib_scene *s = fib_scene_alloc();
+  ck_assert_ptr_nonnull(s);
+  ck_assert_ptr_null(fib_scene_mobility(s, &st, msg, sizeof msg)); /* not validated */
+  ck_assert_int_eq(st, FIB_EINVAL);
+  ck_assert_ptr_null(fib_scene_mobility(NULL, &st, msg, sizeof msg));
+  ck_assert_int_eq(st, FIB_EINVAL);
+  ck_assert_int_eq(fib_scene_set(s, "fiber.N", "4", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_set(s, "fiber.z0", "12", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_set(s, "flow.vm", "2", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_set(s, "model.rung", "free", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg), FIB_SUCCESS);
+  fib_mobility *m = fib_scene_mobility(s, &st, msg, sizeof msg);
+  ck_assert_msg(m != NULL, "%s", msg);
+  ck_assert_int_eq(st, FIB_SUCCESS);
+  ck_assert_str_eq(m->type->name, "free");
+  ck_assert_uint_eq(m->n, 4);
+  double r[12], U[12], M[144], h = s->h, vm = 2.0;
+  fib_scene_initial_positions(s, r);
+  ck_assert_int_eq(fib_mobility_ambient(m, r, U), FIB_SUCCESS);
+  for (size_t i = 0; i < 4; i++) {
+    double z = r[3 * i + 2], want = 4.0 * vm * z * (h - z) / (h * h) - vm / (3.0 * h * h);
+    ck_assert_double_eq_tol(U[3 * i], want, 1e-14);
+    ck_assert_double_eq_tol(U[3 * i + 1], 0.0, 1e-15);
+  }
+  ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+  for (size_t i = 0; i < 12; i++)
+    for (size_t j = 0; j < 12; j++) ck_assert_double_eq_tol(M[12 * i + j], i == j ? 1.0 / 3.0 : 0.0, 1e-15);
+  fib_mobility_free(m);
+  /* auto resolves to the far-field rung of the walls (two walls by default). */
+  ck_assert_int_eq(fib_scene_set(s, "model.rung", "auto", msg, sizeof msg), FIB_SUCCESS);
+  ck_assert_int_eq(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg), FIB_SUCCESS);
+  m = fib_scene_mobility(s, &st, msg, sizeof msg);
+  ck_assert_msg(m != NULL, "%s", msg);
+  ck_assert_str_eq(m->type->name, "rpy-wall2");
+  fib_mobility_free(m);
+  fib_scene_free(s);
+}
+END_TEST
+
 static Suite *mobility_suite(void) {
   Suite *s = suite_create("mobility");
   int nr = (int)n_rungs();
@@ -674,6 +720,7 @@ static Suite *mobility_suite(void) {
   tcase_add_test(tg, test_lookup);
   tcase_add_test(tg, test_auto);
   tcase_add_test(tg, test_error_paths);
+  tcase_add_test(tg, test_scene_mobility);
   suite_add_tcase(s, tg);
   return s;
 }

@@ -12,15 +12,15 @@
 #include "fibtest.h"
 #include "fibtest_scene.h"
 #include "fibflow.h"
-#include "../driver/scene_ini.h"
+#include "fib_ini.h"
 #include "../driver/sweep.h"
 
-static scene_ini *I;
+static fib_ini *I;
 static sweep *S;
 static char msg[2048];
 
 static void setup(void) {
-  I = scene_ini_alloc();
+  I = fib_ini_alloc();
   S = sweep_alloc();
   ck_assert_ptr_nonnull(I);
   ck_assert_ptr_nonnull(S);
@@ -29,14 +29,14 @@ static void setup(void) {
 }
 static void teardown(void) {
   sweep_free(S);
-  scene_ini_free(I);
+  fib_ini_free(I);
   S = NULL;
   I = NULL;
 }
 
 /* Read and expand text as "test.ini"; the status of the first failing step. */
 static int expand(const char *text) {
-  int st = scene_ini_read_text(I, "test.ini", text, msg, sizeof msg);
+  int st = fib_ini_read_text(I, "test.ini", text, msg, sizeof msg);
   return st ? st : sweep_expand(S, I, "test.ini", msg, sizeof msg);
 }
 static void expand_ok(const char *text) {

@@ -1,4 +1,4 @@
-/* scene_ini.c -- scene files and --set overrides (scene_ini.h).
+/* fib_ini.c -- scene files and --set overrides (fib_ini.h).
  *
  * libinih does the INI syntax.  Its handler is not told the line number in
  * the Debian build (INI_HANDLER_LINENO = 0), so the text is fed through our
@@ -16,7 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "scene_ini.h"
+#include "fib_ini.h"
 #include "fib_output.h"
 #include "fib_status.h"
 
@@ -32,11 +32,11 @@ typedef struct origin {
 
 typedef struct extra {
   char section[64];
-  scene_ini_section_fn *fn;
+  fib_ini_section_fn *fn;
   void *ctx;
 } extra;
 
-struct scene_ini {
+struct fib_ini {
   fib_scene *scene;
   char *text;
   size_t text_len, text_cap;
@@ -48,7 +48,7 @@ struct scene_ini {
 
 /* The state of one parse: the text, the line counter, the first error. */
 typedef struct parse {
-  scene_ini *ini;
+  fib_ini *ini;
   const char *name;       /* file name for messages */
   const char *p, *end;    /* unread text */
   int line;               /* line most recently handed to inih */
@@ -76,7 +76,7 @@ static char *dup_str(const char *s) {
   return d;
 }
 
-static int append_text(scene_ini *ini, const char *t, size_t n, int newline) {
+static int append_text(fib_ini *ini, const char *t, size_t n, int newline) {
   size_t need = ini->text_len + n + 2;
   if (need > ini->text_cap) {
     size_t cap = ini->text_cap ? ini->text_cap : 256;
@@ -93,18 +93,18 @@ static int append_text(scene_ini *ini, const char *t, size_t n, int newline) {
   return FIB_SUCCESS;
 }
 
-scene_ini *scene_ini_alloc(void) {
-  scene_ini *ini = calloc(1, sizeof *ini);
+fib_ini *fib_ini_alloc(void) {
+  fib_ini *ini = calloc(1, sizeof *ini);
   if (!ini) return NULL;
   ini->scene = fib_scene_alloc();
   if (!ini->scene || append_text(ini, "", 0, 0)) {
-    scene_ini_free(ini);
+    fib_ini_free(ini);
     return NULL;
   }
   return ini;
 }
 
-void scene_ini_free(scene_ini *ini) {
+void fib_ini_free(fib_ini *ini) {
   if (!ini) return;
   for (size_t i = 0; i < ini->n_orig; i++) {
     free(ini->orig[i].key);
@@ -117,10 +117,10 @@ void scene_ini_free(scene_ini *ini) {
   free(ini);
 }
 
-fib_scene *scene_ini_scene(const scene_ini *ini) { return ini->scene; }
-const char *scene_ini_text(const scene_ini *ini) { return ini->text; }
+fib_scene *fib_ini_scene(const fib_ini *ini) { return ini->scene; }
+const char *fib_ini_text(const fib_ini *ini) { return ini->text; }
 
-int scene_ini_allow_section(scene_ini *ini, const char *section, scene_ini_section_fn *fn,
+int fib_ini_allow_section(fib_ini *ini, const char *section, fib_ini_section_fn *fn,
                             void *ctx) {
   if (!ini || !section || !fn || strlen(section) >= sizeof ini->extra[0].section)
     return FIB_EINVAL;
@@ -132,13 +132,13 @@ int scene_ini_allow_section(scene_ini *ini, const char *section, scene_ini_secti
   return FIB_SUCCESS;
 }
 
-static origin *find_origin(const scene_ini *ini, const char *key) {
+static origin *find_origin(const fib_ini *ini, const char *key) {
   for (size_t i = 0; i < ini->n_orig; i++)
     if (strcmp(ini->orig[i].key, key) == 0) return &ini->orig[i];
   return NULL;
 }
 
-int scene_ini_origin(const scene_ini *ini, const char *key, const char **source, int *line,
+int fib_ini_origin(const fib_ini *ini, const char *key, const char **source, int *line,
                      const char **value) {
   const origin *o = ini && key ? find_origin(ini, key) : NULL;
   if (!o) return 0;
@@ -149,7 +149,7 @@ int scene_ini_origin(const scene_ini *ini, const char *key, const char **source,
 }
 
 /* Record (or, for a later override, replace) where key was given. */
-static int note_origin(scene_ini *ini, const char *key, const char *source, int line,
+static int note_origin(fib_ini *ini, const char *key, const char *source, int line,
                        const char *value) {
   origin *o = find_origin(ini, key);
   if (!o) {
@@ -198,7 +198,7 @@ static const char *reason_of(const char *msg, const char *key, const char *value
   return colon ? colon + 2 : msg;
 }
 
-static int is_extra(const scene_ini *ini, const char *section) {
+static int is_extra(const fib_ini *ini, const char *section) {
   for (size_t i = 0; i < ini->n_extra; i++)
     if (strcmp(ini->extra[i].section, section) == 0) return 1;
   return 0;
@@ -220,7 +220,7 @@ static int scene_section(const char *section) {
 /* Apply key = value from `source` (line > 0: a file line).  On error the
  * library's or the extra handler's reason is left in why and the status
  * returned; `full` says whether why already is "KEY = VALUE: reason". */
-static int apply(scene_ini *ini, const char *section, const char *name, const char *key,
+static int apply(fib_ini *ini, const char *section, const char *name, const char *key,
                  const char *value, const char *source, int line, char *why, size_t len,
                  int *full) {
   *full = 0;
@@ -318,7 +318,7 @@ static void trim(char *s) {
 /* inih handler: section.name = value at line ps->line. */
 static int on_key(void *user, const char *section_in, const char *name, const char *value) {
   parse *ps = user;
-  scene_ini *ini = ps->ini;
+  fib_ini *ini = ps->ini;
   if (ps->err_status) return 0; /* the first error is the one reported */
   char section[96], key[192], sv[80], sn[80];
   snprintf(section, sizeof section, "%s", section_in);
@@ -387,7 +387,7 @@ static void line_text(const char *t, const char *end, int line, char *buf, size_
   show(raw, buf, len);
 }
 
-static int parse_text(scene_ini *ini, const char *name, const char *text, size_t n,
+static int parse_text(fib_ini *ini, const char *name, const char *text, size_t n,
                       char *msg, size_t len) {
   parse ps = {ini, name, text, text + n, 0, 0, 0, msg, len};
   int ret = ini_parse_stream(read_line, &ps, on_key, &ps);
@@ -406,13 +406,13 @@ static int parse_text(scene_ini *ini, const char *name, const char *text, size_t
              : FIB_SUCCESS;
 }
 
-int scene_ini_read_text(scene_ini *ini, const char *name, const char *text, char *msg,
+int fib_ini_read_text(fib_ini *ini, const char *name, const char *text, char *msg,
                         size_t len) {
   if (!ini || !name || !text) return fib_error_raise(FIB_EINVAL, msg, len, "no reader or text");
   return parse_text(ini, name, text, strlen(text), msg, len);
 }
 
-int scene_ini_load_text(const char *path, const char *what, char **text, size_t *n_out, char *msg,
+int fib_ini_load_text(const char *path, const char *what, char **text, size_t *n_out, char *msg,
                         size_t len) {
   if (!path || !what || !text) return fib_error_raise(FIB_EINVAL, msg, len, "no path");
   *text = NULL;
@@ -463,11 +463,11 @@ int scene_ini_load_text(const char *path, const char *what, char **text, size_t 
   return FIB_SUCCESS;
 }
 
-int scene_ini_read_file(scene_ini *ini, const char *path, char *msg, size_t len) {
+int fib_ini_read_file(fib_ini *ini, const char *path, char *msg, size_t len) {
   if (!ini || !path) return fib_error_raise(FIB_EINVAL, msg, len, "no reader or path");
   char *buf;
   size_t n;
-  int st = scene_ini_load_text(path, "scene file", &buf, &n, msg, len);
+  int st = fib_ini_load_text(path, "scene file", &buf, &n, msg, len);
   if (st) return st;
   st = parse_text(ini, path, buf, n, msg, len);
   free(buf);
@@ -476,7 +476,7 @@ int scene_ini_read_file(scene_ini *ini, const char *path, char *msg, size_t len)
 
 /* Apply an override key = value coming from `source` ("--set" or an option);
  * `shown` is how the error names it ("--set KEY=VALUE", "-o VALUE"). */
-static int apply_override(scene_ini *ini, const char *source, const char *key,
+static int apply_override(fib_ini *ini, const char *source, const char *key,
                           const char *value, const char *shown, char *msg, size_t len) {
   char section[192];
   const char *dot = strrchr(key, '.');
@@ -494,7 +494,7 @@ static int apply_override(scene_ini *ini, const char *source, const char *key,
   return FIB_SUCCESS;
 }
 
-int scene_ini_set_arg(scene_ini *ini, const char *arg, char *msg, size_t len) {
+int fib_ini_set_arg(fib_ini *ini, const char *arg, char *msg, size_t len) {
   char sa[80];
   if (!ini || !arg) return fib_error_raise(FIB_EINVAL, msg, len, "no reader or argument");
   const char *eq = strchr(arg, '=');
@@ -522,7 +522,7 @@ int scene_ini_set_arg(scene_ini *ini, const char *arg, char *msg, size_t len) {
   return FIB_SUCCESS;
 }
 
-int scene_ini_set_option(scene_ini *ini, const char *option, const char *key,
+int fib_ini_set_option(fib_ini *ini, const char *option, const char *key,
                          const char *value, char *msg, size_t len) {
   if (!ini || !option || !key || !value)
     return fib_error_raise(FIB_EINVAL, msg, len, "no reader, option or value");
@@ -563,7 +563,7 @@ static int mentions(const char *msg, const char *key) {
   return 0;
 }
 
-int scene_ini_validate(scene_ini *ini, char *msg, size_t len) {
+int fib_ini_validate(fib_ini *ini, char *msg, size_t len) {
   char bad[64], why[1024];
   if (!ini) return fib_error_raise(FIB_EINVAL, msg, len, "no reader");
   int st = fib_scene_validate(ini->scene, bad, sizeof bad, why, sizeof why);
@@ -588,7 +588,7 @@ int scene_ini_validate(scene_ini *ini, char *msg, size_t len) {
   return fib_error_raise(st, msg, len, "%s", why);
 }
 
-int scene_ini_report(const scene_ini *ini, const char *key, int status, const char *reason,
+int fib_ini_report(const fib_ini *ini, const char *key, int status, const char *reason,
                      char *msg, size_t len) {
   const origin *o = ini && key ? find_origin(ini, key) : NULL;
   if (o) return report_at(o, status, reason, "", msg, len);
@@ -604,54 +604,9 @@ int scene_ini_report(const scene_ini *ini, const char *key, int status, const ch
   return fib_error_raise(status, msg, len, "%s = %s: %s", key ? key : "?", value, reason);
 }
 
-/* Shell quoting: plain words as they are, anything else in '...' with ' as '\''. */
-char *scene_ini_command_line(int argc, char **argv) {
-  size_t n = 1;
-  for (int i = 0; i < argc; i++) n += 4 * strlen(argv[i]) + 3;
-  char *s = malloc(n), *p = s;
-  if (!s) return NULL;
-  for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    int plain = *a != '\0';
-    for (const char *c = a; *c; c++)
-      if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%", *c))
-        plain = 0;
-    if (i) *p++ = ' ';
-    if (plain) {
-      p += sprintf(p, "%s", a);
-      continue;
-    }
-    *p++ = '\'';
-    for (const char *c = a; *c; c++) {
-      if (*c == '\'') p += sprintf(p, "'\\''");
-      else *p++ = *c;
-    }
-    *p++ = '\'';
-  }
-  *p = '\0';
-  return s;
-}
-
-int driver_say(int code, const char *fmt, ...) {
-  char raw[4096], quoted[4 * sizeof raw];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(raw, sizeof raw, fmt, ap);
-  va_end(ap);
-  /* One line, whatever a file name or value holds: control bytes and bytes
-   * that are not UTF-8 are written as \xNN. */
-  fputs(fib_output_quote(raw, quoted, sizeof quoted), stderr);
-  fputc('\n', stderr);
-  return code;
-}
-
-int driver_exit_code(int status) {
-  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
-}
-
 /* ---- the resolved scene as INI ------------------------------------------- */
 
-char *scene_ini_resolved_text(const fib_scene *s, const char *header, const char *output_file) {
+char *fib_ini_resolved_text(const fib_scene *s, const char *header, const char *output_file) {
   size_t cap = 4096, used = 0;
   char *buf = malloc(cap), section[80] = "";
   if (!buf) return NULL;
@@ -704,4 +659,46 @@ char *scene_ini_resolved_text(const fib_scene *s, const char *header, const char
 fail:
   free(buf);
   return NULL;
+}
+
+/* ---- one file, one scene ------------------------------------------------- */
+
+static fib_scene *read_one(const char *path, const char *name, const char *text, int *status,
+                           char *msg, size_t len) {
+  int st = FIB_ENOMEM;
+  fib_scene *s = NULL;
+  fib_ini *ini = fib_ini_alloc();
+  if (!ini) {
+    fib_error_raise(st, msg, len, "%s: out of memory", path ? path : name);
+    goto done;
+  }
+  st = path ? fib_ini_read_file(ini, path, msg, len) : fib_ini_read_text(ini, name, text, msg, len);
+  if (!st) st = fib_ini_validate(ini, msg, len);
+  if (!st) {
+    s = fib_scene_clone(fib_ini_scene(ini));
+    if (!s) st = fib_error_raise(FIB_ENOMEM, msg, len, "%s: out of memory", path ? path : name);
+  }
+done:
+  fib_ini_free(ini);
+  if (status) *status = st;
+  return s;
+}
+
+fib_scene *fib_scene_read_ini(const char *path, int *status, char *msg, size_t len) {
+  if (!path) {
+    if (status) *status = FIB_EINVAL;
+    fib_error_raise(FIB_EINVAL, msg, len, "fib_scene_read_ini: no path");
+    return NULL;
+  }
+  return read_one(path, NULL, NULL, status, msg, len);
+}
+
+fib_scene *fib_scene_read_ini_text(const char *name, const char *text, int *status, char *msg,
+                                   size_t len) {
+  if (!name || !text) {
+    if (status) *status = FIB_EINVAL;
+    fib_error_raise(FIB_EINVAL, msg, len, "fib_scene_read_ini_text: no name or text");
+    return NULL;
+  }
+  return read_one(NULL, name, text, status, msg, len);
 }

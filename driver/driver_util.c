@@ -1,0 +1,54 @@
+/* driver_util.c -- exit statuses, messages and the command line (driver_util.h). */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "driver_util.h"
+#include "fib_output.h"
+#include "fib_status.h"
+
+/* Shell quoting: plain words as they are, anything else in '...' with ' as '\''. */
+char *driver_command_line(int argc, char **argv) {
+  size_t n = 1;
+  for (int i = 0; i < argc; i++) n += 4 * strlen(argv[i]) + 3;
+  char *s = malloc(n), *p = s;
+  if (!s) return NULL;
+  for (int i = 0; i < argc; i++) {
+    const char *a = argv[i];
+    int plain = *a != '\0';
+    for (const char *c = a; *c; c++)
+      if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./=:,+@%", *c))
+        plain = 0;
+    if (i) *p++ = ' ';
+    if (plain) {
+      p += sprintf(p, "%s", a);
+      continue;
+    }
+    *p++ = '\'';
+    for (const char *c = a; *c; c++) {
+      if (*c == '\'') p += sprintf(p, "'\\''");
+      else *p++ = *c;
+    }
+    *p++ = '\'';
+  }
+  *p = '\0';
+  return s;
+}
+
+int driver_say(int code, const char *fmt, ...) {
+  char raw[4096], quoted[4 * sizeof raw];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(raw, sizeof raw, fmt, ap);
+  va_end(ap);
+  /* One line, whatever a file name or value holds: control bytes and bytes
+   * that are not UTF-8 are written as \xNN. */
+  fputs(fib_output_quote(raw, quoted, sizeof quoted), stderr);
+  fputc('\n', stderr);
+  return code;
+}
+
+int driver_exit_code(int status) {
+  return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
+}
+
