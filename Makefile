@@ -158,7 +158,7 @@ $(BUILD)/tests/check_sweep: $(BUILD)/tests/check_sweep.o $(SWEEP_OBJ) $(DRV_OBJ)
 $(UTILS): $(BUILD)/tests/util_%: $(BUILD)/tests/util_%.o $(STATIC)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(PKG_LIBS) -lm
 
-tests: $(TESTS) $(UTILS) $(FIBFLOW) $(FIBFLOW_SWEEP)
+tests: $(TESTS) $(UTILS) $(FIBFLOW) $(FIBFLOW_SWEEP) $(SHARED)
 
 # Benchmarks (measurements, not tests): results under out/bench/.
 $(BUILD)/bench/%: $(BUILD)/tests/%.o $(STATIC)

@@ -7,7 +7,8 @@
 #     --help prints (so an option or key added without documentation fails);
 #   - fibflow --help points to doc/;
 #   - every relative link (file and #anchor) in README.md and doc/*.md resolves,
-#     and doc/README.md lists every file of doc/.
+#     and doc/README.md lists every file of doc/;
+#   - the README's C example is tests/install_example.c, byte for byte.
 # Run with FIBFLOW and FIBFLOW_SWEEP set to the programs (make check does that).
 : "${FIBFLOW:?set FIBFLOW to the fibflow program}"
 FIBFLOW_SWEEP=${FIBFLOW_SWEEP:-$(dirname "$FIBFLOW")/fibflow-sweep}
@@ -134,6 +135,21 @@ EOF
 )
 [ -n "$why" ] && why=" $why"
 result links-resolve "$why"
+
+# 7. The README's C example is the program cli-install.sh builds and checks.
+why=$("${PYTHON:-python3}" - <<'EOF'
+import re
+readme = open("README.md", encoding="utf-8").read()
+sec = readme.split("## Using the library from C and C++", 1)
+m = re.search(r"```c\n(.*?)```", sec[1], re.S) if len(sec) == 2 else None
+if not m:
+    print("no ```c block under 'Using the library from C and C++'")
+elif m.group(1) != open("tests/install_example.c", encoding="utf-8").read():
+    print("the README's C example differs from tests/install_example.c")
+EOF
+)
+[ -n "$why" ] && why=" $why"
+result readme-c-example "$why"
 
 echo "cli-docs: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
