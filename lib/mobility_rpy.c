@@ -106,27 +106,17 @@ void fib_rpy_stresslet_pairs(const fib_mobility *m, const double *r, const doubl
   }
 }
 
+/* The dense M^RPY through the fused assembly pass (pair_dispatch.h). */
 int fib_rpy_assemble(const fib_mobility *m, const double *r, double *M) {
-  size_t n = m->n, d = 3 * n;
-  double mu = mu0(m);
+  size_t n = m->n;
+  fib_soa v = fib_soa_view((double *)m->work + 9 * n, n, NULL);
+  double *x = (double *)v.x, *y = (double *)v.y, *z = (double *)v.z;
   for (size_t i = 0; i < n; i++) {
-    for (size_t j = i; j < n; j++) {
-      double blk[9];
-      if (i == j) {
-        for (int p = 0; p < 9; p++) blk[p] = (p % 4 == 0) ? mu : 0.0;
-      } else {
-        double e[3], f, g;
-        fib_rpy_tt(pair_geometry(r + 3 * i, r + 3 * j, e), m->a, &f, &g);
-        for (int p = 0; p < 3; p++)
-          for (int q = 0; q < 3; q++) blk[3 * p + q] = mu * ((p == q ? f : 0.0) + g * e[p] * e[q]);
-      }
-      for (int p = 0; p < 3; p++)
-        for (int q = 0; q < 3; q++) {
-          M[(3 * i + p) * d + 3 * j + q] = blk[3 * p + q];
-          M[(3 * j + q) * d + 3 * i + p] = blk[3 * p + q];
-        }
-    }
+    x[i] = r[3 * i];
+    y[i] = r[3 * i + 1];
+    z[i] = r[3 * i + 2];
   }
+  fib_pair_dense(m, &v, NULL, mu0(m), 0, M);
   return FIB_SUCCESS;
 }
 

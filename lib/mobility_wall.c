@@ -73,19 +73,6 @@ static int prepare(const fib_mobility *m, int top, const double *r, wall_view *v
   return damped;
 }
 
-/* The reflected block for target i, source j: bottom wall, plus the mirrored
- * top wall when modelled.  M[9] overwritten, units of mu0. */
-static void wall_block(const wall_view *v, int top, double a, size_t i, size_t j, double M[9]) {
-  fib_wall_uf(v->xt + 3 * i, v->xt + 3 * j, a, M);
-  if (top) {
-    double T[9];
-    fib_wall_uf(v->xm + 3 * i, v->xm + 3 * j, a, T);
-    /* P T P flips the sign of the xz, yz, zx, zy entries. */
-    for (int p = 0; p < 3; p++)
-      for (int q = 0; q < 3; q++) M[3 * p + q] += ((p == 2) != (q == 2)) ? -T[3 * p + q] : T[3 * p + q];
-  }
-}
-
 int fib_wall_apply(const fib_mobility *m, int top, const double *r, const double *F, double *U) {
   wall_view v = view(m);
   size_t n = m->n;
@@ -108,25 +95,13 @@ int fib_wall_apply(const fib_mobility *m, int top, const double *r, const double
   return FIB_SUCCESS;
 }
 
+/* The dense b o M b o, by the fused assembly pass (free block and images of a
+ * pair in one body, pair_dispatch.h), the damping folded into each block. */
 int fib_wall_assemble(const fib_mobility *m, int top, const double *r, double *Mfull) {
   wall_view v = view(m);
-  size_t n = m->n, d = 3 * n;
-  double mu = 1.0 / (6.0 * m->a);
   prepare(m, top, r, &v);
-  int st = fib_rpy_assemble(m, v.xt, Mfull);
-  if (st) return st;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i; j < n; j++) {
-      double M[9];
-      wall_block(&v, top, m->a, i, j, M);
-      for (int p = 0; p < 3; p++)
-        for (int q = 0; q < 3; q++) {
-          Mfull[(3 * i + p) * d + 3 * j + q] += mu * M[3 * p + q];
-          if (j != i) Mfull[(3 * j + q) * d + 3 * i + p] += mu * M[3 * p + q];
-        }
-    }
-  for (size_t i = 0; i < d; i++)
-    for (size_t j = 0; j < d; j++) Mfull[i * d + j] *= v.b[i / 3] * v.b[j / 3];
+  soa_positions(m, top, &v);
+  fib_pair_dense(m, &v.s, v.b, 1.0 / (6.0 * m->a), top ? 2 : 1, Mfull);
   return FIB_SUCCESS;
 }
 

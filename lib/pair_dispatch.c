@@ -83,3 +83,37 @@ void fib_pair_stresslet_xz(const fib_mobility *m, const fib_soa *v, const double
   }
   reduce(m, v);
 }
+
+/* The lower block triangle from the upper one, M_ji = M_ij^T, in square tiles
+ * so that the strided reads stay in cache. */
+#define MIRROR_TILE 48
+
+static void mirror_tile_row(double *M, size_t d, size_t r0) {
+  size_t r1 = r0 + MIRROR_TILE < d ? r0 + MIRROR_TILE : d;
+  for (size_t c0 = 0; c0 <= r0; c0 += MIRROR_TILE) {
+    size_t c1 = c0 + MIRROR_TILE < d ? c0 + MIRROR_TILE : d;
+    for (size_t r = r0; r < r1; r++) {
+      size_t cend = 3 * (r / 3) < c1 ? 3 * (r / 3) : c1; /* columns of blocks left of r's */
+      for (size_t c = c0; c < cend; c++) M[r * d + c] = M[c * d + r];
+    }
+  }
+}
+
+void fib_pair_dense(const fib_mobility *m, const fib_soa *v, const double *damp, double scale, int walls,
+                    double *M) {
+  const fib_pair_kernels *k = fib_pair_kernels_current();
+  size_t d = 3 * v->n;
+  if (m->threads <= 1) {
+    k->dense(v, damp, m->a, scale, walls, 0, v->n, M);
+    for (size_t r0 = 0; r0 < d; r0 += MIRROR_TILE) mirror_tile_row(M, d, r0);
+    return;
+  }
+#pragma omp parallel num_threads(m->threads)
+  {
+    int t = omp_get_thread_num();
+    k->dense(v, damp, m->a, scale, walls, m->split[t], m->split[t + 1], M);
+#pragma omp barrier
+#pragma omp for schedule(dynamic)
+    for (size_t r0 = 0; r0 < d; r0 += MIRROR_TILE) mirror_tile_row(M, d, r0);
+  }
+}

@@ -21,4 +21,12 @@ void fib_pair_mf(const fib_mobility *m, const fib_soa *v, int walls);
 /* v->ux..uz = the stresslet pass for per-bead exz[n] (overwritten). */
 void fib_pair_stresslet_xz(const fib_mobility *m, const fib_soa *v, const double *exz, int walls);
 
+/* The dense mobility M[9 n^2] (row-major, overwritten) of the positions in v:
+ * M_ij = scale damp_i damp_j (free RPY block + wall images) in units where the
+ * pair kernels' mu0 is 1 (scale = mu0 gives the rung's matrix); damp[n] the
+ * damping factors, NULL for none.  Upper block triangle by the fused kernel,
+ * split over m's threads, then mirrored. */
+void fib_pair_dense(const fib_mobility *m, const fib_soa *v, const double *damp, double scale, int walls,
+                    double *M);
+
 #endif

@@ -271,4 +271,117 @@ static void ISA(st)(const fib_soa *v, const double *exz, double a, double h, int
   else st_rows(v, exz, a, h, 2, i0, i1);
 }
 
-const fib_pair_kernels ISA(fib_pair_kernels) = {ISA_NAME, ISA(mf), ISA(st)};
+/* ---- the dense assembly ---------------------------------------------------- */
+
+/* The wall block F1..F5 of wall_pair as a matrix, B[3p + q] += s_p s_q (F1 d_pq +
+ * F2 e_p e_q + F3 e_p d_qz + F4 d_pz e_q + F5 d_pz d_qz), with s_z = sz (1 for the
+ * bottom wall, -1 for the mirrored top wall: P B P) and s_x = s_y = 1. */
+INLINE void wall_block9(double Rx, double Ry, double Rz, double zj, double a, double sz, double *b00,
+                        double *b01, double *b02, double *b10, double *b11, double *b12, double *b20,
+                        double *b21, double *b22) {
+  const double inv = 1.0 / sqrt(Rx * Rx + Ry * Ry + Rz * Rz);
+  const double ex = Rx * inv, ey = Ry * inv, ez = Rz * inv;
+  const double s = a * inv, q = zj * inv, w = ez - q;
+  const double s2 = s * s, s3 = s2 * s, s5 = s3 * s2, ez2 = ez * ez;
+  const double a3 = 1.0 - 5.0 * ez2;
+  const double F1 = -0.25 * (3.0 * (1.0 + 2.0 * q * w) * s + 2.0 * (1.0 - 3.0 * ez2) * s3 - 2.0 * a3 * s5);
+  const double F2 = -0.25 * (3.0 * (1.0 - 6.0 * q * w) * s - 6.0 * a3 * s3 + 10.0 * (1.0 - 7.0 * ez2) * s5);
+  const double F3 = 0.5 * (3.0 * q * (1.0 - 6.0 * ez * w) * s - 6.0 * ez * a3 * s3 +
+                           10.0 * ez * (2.0 - 7.0 * ez2) * s5);
+  const double F4 = 0.5 * (3.0 * q * s - 10.0 * ez * s5);
+  const double F5 = -(3.0 * q * q * s + 3.0 * ez2 * s3 + (2.0 - 15.0 * ez2) * s5);
+  const double gx = F2 * ex, gy = F2 * ey;
+  *b00 += F1 + gx * ex;
+  *b01 += gx * ey;
+  *b02 += sz * (gx * ez + F3 * ex);
+  *b10 += gy * ex;
+  *b11 += F1 + gy * ey;
+  *b12 += sz * (gy * ez + F3 * ey);
+  *b20 += sz * (F2 * ez * ex + F4 * ex);
+  *b21 += sz * (F2 * ez * ey + F4 * ey);
+  *b22 += F1 + F2 * ez2 + F3 * ez + F4 * ez + F5;
+}
+
+/* Pairs per vector chunk of a dense row: the nine block entries of a chunk of
+ * sources are computed in one vectorised loop into stack arrays (no scatter in
+ * the loop), then copied into the row-major matrix. */
+#define DENSE_CHUNK 64
+
+INLINE void dense_rows(const fib_soa *v, const double *damp, double a, double scale, const int walls,
+                       size_t i0, size_t i1, double *M) {
+  const double *x = v->x, *y = v->y, *z = v->z, *zm = v->zm;
+  const size_t n = v->n, d = 3 * n;
+  const double inva = 1.0 / a;
+  double B[9][DENSE_CHUNK];
+  for (size_t i = i0; i < i1; i++) {
+    const double xi = x[i], yi = y[i], zi = z[i], zmi = walls == 2 ? zm[i] : 0.0;
+    const double bi = damp ? damp[i] : 1.0;
+    double *row0 = M + 3 * i * d, *row1 = row0 + d, *row2 = row1 + d;
+    /* the diagonal block: mu0 I plus the wall self terms */
+    {
+      double s9[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
+      if (walls >= 1)
+        wall_block9(0.0, 0.0, 2.0 * zi, zi, a, 1.0, s9, s9 + 1, s9 + 2, s9 + 3, s9 + 4, s9 + 5, s9 + 6, s9 + 7,
+                    s9 + 8);
+      if (walls == 2)
+        wall_block9(0.0, 0.0, 2.0 * zmi, zmi, a, -1.0, s9, s9 + 1, s9 + 2, s9 + 3, s9 + 4, s9 + 5, s9 + 6,
+                    s9 + 7, s9 + 8);
+      const double c = scale * bi * bi;
+      for (int q = 0; q < 3; q++) {
+        row0[3 * i + q] = c * s9[q];
+        row1[3 * i + q] = c * s9[3 + q];
+        row2[3 * i + q] = c * s9[6 + q];
+      }
+    }
+    for (size_t j0 = i + 1; j0 < n; j0 += DENSE_CHUNK) {
+      const size_t nc = n - j0 < DENSE_CHUNK ? n - j0 : DENSE_CHUNK;
+#pragma omp simd
+      for (size_t c = 0; c < nc; c++) {
+        const size_t j = j0 + c;
+        const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+        double f, gp;
+        rpy_fg(dx * dx + dy * dy + dz * dz, a, inva, &f, &gp);
+        double b00 = f + gp * dx * dx, b01 = gp * dx * dy, b02 = gp * dx * dz;
+        double b11 = f + gp * dy * dy, b12 = gp * dy * dz, b22 = f + gp * dz * dz;
+        double b10 = b01, b20 = b02, b21 = b12;
+        if (walls >= 1)
+          wall_block9(dx, dy, zi + z[j], z[j], a, 1.0, &b00, &b01, &b02, &b10, &b11, &b12, &b20, &b21, &b22);
+        if (walls == 2)
+          wall_block9(dx, dy, zmi + zm[j], zm[j], a, -1.0, &b00, &b01, &b02, &b10, &b11, &b12, &b20, &b21,
+                      &b22);
+        B[0][c] = b00;
+        B[1][c] = b01;
+        B[2][c] = b02;
+        B[3][c] = b10;
+        B[4][c] = b11;
+        B[5][c] = b12;
+        B[6][c] = b20;
+        B[7][c] = b21;
+        B[8][c] = b22;
+      }
+      for (size_t c = 0; c < nc; c++) {
+        const size_t j = j0 + c;
+        const double s = scale * bi * (damp ? damp[j] : 1.0);
+        double *p0 = row0 + 3 * j, *p1 = row1 + 3 * j, *p2 = row2 + 3 * j;
+        p0[0] = s * B[0][c];
+        p0[1] = s * B[1][c];
+        p0[2] = s * B[2][c];
+        p1[0] = s * B[3][c];
+        p1[1] = s * B[4][c];
+        p1[2] = s * B[5][c];
+        p2[0] = s * B[6][c];
+        p2[1] = s * B[7][c];
+        p2[2] = s * B[8][c];
+      }
+    }
+  }
+}
+
+static void ISA(dense)(const fib_soa *v, const double *damp, double a, double scale, int walls, size_t i0,
+                       size_t i1, double *M) {
+  if (walls == 0) dense_rows(v, damp, a, scale, 0, i0, i1, M);
+  else if (walls == 1) dense_rows(v, damp, a, scale, 1, i0, i1, M);
+  else dense_rows(v, damp, a, scale, 2, i0, i1, M);
+}
+
+const fib_pair_kernels ISA(fib_pair_kernels) = {ISA_NAME, ISA(mf), ISA(st), ISA(dense)};

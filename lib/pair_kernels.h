@@ -63,6 +63,12 @@ typedef struct fib_pair_kernels {
    * damping), accumulated into ux..uz; same row split. */
   void (*stresslet_xz)(const fib_soa *v, const double *exz, double a, double h, int walls,
                        size_t i0, size_t i1);
+  /* Dense mobility blocks (i, j), j >= i, of rows [i0, i1) written into the
+   * row-major 3n x 3n matrix M (the lower triangle is left to the caller):
+   * M_ij = scale damp_i damp_j [mu0-unit free RPY block + wall images], damp
+   * NULL meaning 1; fx..fz and ux..uz are not used. */
+  void (*dense)(const fib_soa *v, const double *damp, double a, double scale, int walls, size_t i0,
+                size_t i1, double *M);
 } fib_pair_kernels;
 
 /* One table per compiled variant (lib/pair_kernels.c built three times). */

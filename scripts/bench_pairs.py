@@ -121,7 +121,11 @@ def main():
                                                          time.strftime("%Y-%m-%d"), " ".join(sys.argv)),
              "", "Random non-overlapping clouds, a = 1/2, z in [1, 25], number density 0.05 "
              "(tests/bench_pairs.c). N^2 / (seconds per product).", ""]
-    for op, title in (("mf", "M.F"), ("velocity", "full velocity evaluation U = M F + U_amb")):
+    ops = [("mf", "M.F"), ("velocity", "full velocity evaluation U = M F + U_amb"),
+           ("assemble", "dense assembly of M (the implicit steppers' Jacobian), N <= 400")]
+    present = {k[2] for d in med.values() for k in d}
+    ops = [o for o in ops if o[0] in present]
+    for op, title in ops:
         lines += ["## " + title, "", "| rung | N | " + " | ".join(c[0] for c in configs) +
                   (" | RigidMultiblobsWall numba, 1 thread |" if peer and op == "mf" else " |"),
                   "|---|---:|" + "---:|" * (len(configs) + (1 if peer and op == "mf" else 0))]
@@ -141,7 +145,9 @@ def main():
                   "| rung | N | op | " + " | ".join(c[0] for c in configs[1:]) + " |",
                   "|---|---:|---|" + "---:|" * (len(configs) - 1)]
         for rg, n in cases:
-            for op in ("mf", "velocity"):
+            for op in (o[0] for o in ops):
+                if (rg, n, op) not in med["base build"]:
+                    continue
                 b = med["base build"][(rg, n, op)]
                 lines.append("| %s | %d | %s | " % (rg, n, op) + " | ".join(
                     "%.2f" % (b / med[c[0]][(rg, n, op)]) for c in configs[1:]) + " |")

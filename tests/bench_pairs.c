@@ -10,7 +10,9 @@
  * version since 0.1.0 has, so that an older build can run this same file
  * (builds with threads use BENCH_THREADS threads, default 1).
  *
- *   bench_pairs [SECONDS] [RUNG:N ...]   CSV rung,N,op,seconds_per_op,reps
+ *   bench_pairs [SECONDS] [RUNG:N ...]   CSV rung,N,op,seconds_per_op,reps with op
+ *                                       mf, velocity and (N <= 400) assemble, the
+ *                                       dense matrix of the implicit steppers' Jacobian
  * default rungs rpy, rpy-wall1, rpy-wall2 at N = 20, 100, 400, 2000;
  *   bench_pairs --dump RUNG:N           the cloud and U = M F, one bead a line
  *                                       "x y z Fx Fy Fz Ux Uy Uz" (%.17g), for
@@ -22,6 +24,8 @@
 #include <string.h>
 #include "fibflow.h"
 #include "bench_util.h"
+
+#define ASSEMBLE_N_MAX 400
 
 static unsigned long long lcg_state = 12345;
 static double uniform01(void) {
@@ -68,18 +72,25 @@ static int one(const char *rung, size_t n, double min_s) {
   if (fib_mobility_set_threads(m, nt ? atoi(nt) : 1)) return 1;
 #endif
   cloud(n, r, F);
-  for (int op = 0; op < 2; op++) {
+  /* The dense assembly only up to ASSEMBLE_N_MAX beads: beyond, the explicit
+   * steppers that need no matrix are the cheaper ones (doc/performance.md). */
+  double *M = n <= ASSEMBLE_N_MAX ? malloc(9 * n * n * sizeof *M) : NULL;
+  static const char *const ops[] = {"mf", "velocity", "assemble"};
+  for (int op = 0; op < 3; op++) {
+    if (op == 2 && !M) break;
     unsigned long reps = 0;
     double t0 = bench_now(), t1;
     do {
       if (op == 0) fib_mobility_apply(m, r, F, U);
-      else fib_mobility_velocity(m, r, F, U);
+      else if (op == 1) fib_mobility_velocity(m, r, F, U);
+      else fib_mobility_assemble(m, r, M);
       reps++;
       t1 = bench_now();
     } while (t1 - t0 < min_s || reps < 3);
-    printf("%s,%zu,%s,%.6g,%lu\n", rung, n, op == 0 ? "mf" : "velocity", (t1 - t0) / (double)reps, reps);
+    printf("%s,%zu,%s,%.6g,%lu\n", rung, n, ops[op], (t1 - t0) / (double)reps, reps);
     fflush(stdout);
   }
+  free(M);
   fib_mobility_free(m);
   free(r);
   free(F);

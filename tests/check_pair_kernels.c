@@ -11,6 +11,8 @@
  *     five-component image kernel (fib_wall_stresslet, not the unit-Exz one);
  *   - the same products whatever the thread count (only the summation order
  *     differs: 1e-13);
+ *   - the dense assembly against the second formulation's product column by
+ *     column;
  *   - every vector variant the CPU supports against the scalar reference at
  *     1e-13 of the largest component (they differ only in summation order and
  *     FMA rounding); variants the CPU lacks are skipped with a message.
@@ -236,6 +238,47 @@ START_TEST(test_threads) {
 }
 END_TEST
 
+/* The fused dense assembly (the Jacobian's mobility): against the second
+ * formulation's product column by column (1e-13), then every supported variant
+ * and 2 and 3 threads against the scalar one-thread matrix (1e-13).  Loop
+ * index: rung * NCOUNTS + count. */
+START_TEST(test_dense) {
+  static const char *const variants[] = {"avx2", "avx512"};
+  size_t k = (size_t)_i / NCOUNTS, n = counts[(size_t)_i % NCOUNTS], d = 3 * n;
+  static double M[9 * NMAX * NMAX], R[9 * NMAX * NMAX], V[9 * NMAX * NMAX];
+  double r[3 * NMAX], F[3 * NMAX], e1[3 * NMAX], col[3 * NMAX];
+  fib_mobility *m = rung(k, n);
+  ck_assert_ptr_nonnull(m);
+  cloud(n, 15485863ULL + n, r, F);
+  ck_assert_int_eq(fib_isa_select("scalar", NULL, 0), FIB_SUCCESS);
+  ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+  for (size_t c = 0; c < d; c++) {
+    memset(e1, 0, d * sizeof *e1);
+    e1[c] = 1.0;
+    reference_mf((long)k, n, r, e1, col);
+    for (size_t rr = 0; rr < d; rr++) R[rr * d + c] = col[rr];
+  }
+  double e = rel_diff(d * d, M, R);
+  ck_assert_msg(e < 1e-13, "%s n=%zu dense: fused vs pair-by-pair %.3g", rungs[k], n, e);
+  for (size_t v = 0; v < 2; v++) {
+    if (!fib_isa_supported(variants[v])) continue; /* test_variants_equal_scalar says so */
+    ck_assert_int_eq(fib_isa_select(variants[v], NULL, 0), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, r, V), FIB_SUCCESS);
+    e = rel_diff(d * d, V, M);
+    ck_assert_msg(e < 1e-13, "%s %s n=%zu dense vs scalar %.3g", rungs[k], variants[v], n, e);
+  }
+  ck_assert_int_eq(fib_isa_select("scalar", NULL, 0), FIB_SUCCESS);
+  for (int t = 2; t <= 3; t++) {
+    ck_assert_int_eq(fib_mobility_set_threads(m, t), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(m, r, V), FIB_SUCCESS);
+    e = rel_diff(d * d, V, M);
+    ck_assert_msg(e < 1e-13, "%s n=%zu dense with %d threads %.3g", rungs[k], n, t, e);
+  }
+  fib_mobility_free(m);
+  fib_isa_select("auto", NULL, 0);
+}
+END_TEST
+
 START_TEST(test_select) {
   char msg[256] = "";
   ck_assert_int_eq(fib_isa_select("sse9", msg, sizeof msg), FIB_EVALUE);
@@ -266,6 +309,7 @@ static Suite *pair_kernels_suite(void) {
   tcase_add_loop_test(tc, test_fused_equals_second_formulation, 0, (int)(3 * NCOUNTS));
   tcase_add_loop_test(tc, test_variants_equal_scalar, 0, (int)(3 * NCOUNTS));
   tcase_add_loop_test(tc, test_threads, 0, 3);
+  tcase_add_loop_test(tc, test_dense, 0, (int)(3 * NCOUNTS));
   tcase_add_test(tc, test_select);
   suite_add_tcase(s, tc);
   return s;
