@@ -5,6 +5,7 @@
 #include "fib_mobility.h"
 #include "fib_status.h"
 #include "mobility_internal.h"
+#include "pair_dispatch.h"
 
 extern const fib_mobility_type fib_mobility_free_draining, fib_mobility_rpy, fib_mobility_rpy_wall1,
     fib_mobility_rpy_wall2, fib_mobility_lub;
@@ -76,7 +77,9 @@ int fib_mobility_set_threads(fib_mobility *m, int threads) {
   if ((size_t)nt > m->n) nt = (int)m->n;
   if (nt < 1) nt = 1;
   double *buf = NULL;
-  if (nt > 1 && !(buf = malloc((size_t)(nt - 1) * 3 * m->n * sizeof *buf))) return FIB_ENOMEM;
+  /* one padded output block (pair_dispatch.h) per extra thread */
+  const size_t tb = 3 * FIB_SOA_STRIDE(m->n);
+  if (nt > 1 && !(buf = malloc((size_t)(nt - 1) * tb * sizeof *buf))) return FIB_ENOMEM;
   free(m->tbuf);
   m->tbuf = buf;
   m->threads = nt;
@@ -97,7 +100,7 @@ int fib_mobility_set_threads(fib_mobility *m, int threads) {
 #pragma omp parallel num_threads(nt)
     {
       int t = omp_get_thread_num();
-      if (t > 0) memset(buf + (size_t)(t - 1) * 3 * n, 0, 3 * n * sizeof *buf);
+      if (t > 0) memset(buf + (size_t)(t - 1) * tb, 0, tb * sizeof *buf);
     }
   }
   return FIB_SUCCESS;

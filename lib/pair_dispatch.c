@@ -4,36 +4,46 @@
 #include "pair_dispatch.h"
 
 fib_soa fib_soa_view(double *w, size_t n, double **exz) {
+  const size_t st = FIB_SOA_STRIDE(n);
   fib_soa v;
   v.n = n;
   v.x = w;
-  v.y = w + n;
-  v.z = w + 2 * n;
-  v.zm = w + 3 * n;
-  v.fx = w + 4 * n;
-  v.fy = w + 5 * n;
-  v.fz = w + 6 * n;
-  v.ux = w + 7 * n;
-  v.uy = w + 8 * n;
-  v.uz = w + 9 * n;
-  if (exz) *exz = w + 10 * n;
+  v.y = w + st;
+  v.z = w + 2 * st;
+  v.zm = w + 3 * st;
+  v.fx = w + 4 * st;
+  v.fy = w + 5 * st;
+  v.fz = w + 6 * st;
+  v.ux = w + 7 * st;
+  v.uy = w + 8 * st;
+  v.uz = w + 9 * st;
+  if (exz) *exz = w + 10 * st;
+  /* Padding beads at height 1 (inside any channel the wall kernels see, so
+   * every image distance is positive) with no force and no strain: their pairs
+   * add exact zeros to real beads. */
+  for (size_t k = n; k < st; k++) {
+    for (int c = 0; c < 11; c++) w[(size_t)c * st + k] = 0.0;
+    w[2 * st + k] = w[3 * st + k] = 1.0;
+  }
   return v;
 }
 
 static void zero_out(const fib_soa *v) {
-  memset(v->ux, 0, v->n * sizeof *v->ux);
-  memset(v->uy, 0, v->n * sizeof *v->uy);
-  memset(v->uz, 0, v->n * sizeof *v->uz);
+  const size_t st = FIB_SOA_STRIDE(v->n);
+  memset(v->ux, 0, st * sizeof *v->ux);
+  memset(v->uy, 0, st * sizeof *v->uy);
+  memset(v->uz, 0, st * sizeof *v->uz);
 }
 
 /* Thread t's view: its own output buffer (t > 0), zeroed. */
 static fib_soa thread_view(const fib_mobility *m, const fib_soa *v, int t) {
   fib_soa vt = *v;
   if (t > 0) {
-    double *b = m->tbuf + (size_t)(t - 1) * 3 * v->n;
+    const size_t st = FIB_SOA_STRIDE(v->n);
+    double *b = m->tbuf + (size_t)(t - 1) * 3 * st;
     vt.ux = b;
-    vt.uy = b + v->n;
-    vt.uz = b + 2 * v->n;
+    vt.uy = b + st;
+    vt.uz = b + 2 * st;
     zero_out(&vt);
   }
   return vt;
@@ -41,13 +51,13 @@ static fib_soa thread_view(const fib_mobility *m, const fib_soa *v, int t) {
 
 /* The other threads' sums into v, in thread order (deterministic). */
 static void reduce(const fib_mobility *m, const fib_soa *v) {
-  size_t n = v->n;
+  size_t n = v->n, st = FIB_SOA_STRIDE(n);
   for (int t = 1; t < m->threads; t++) {
-    const double *b = m->tbuf + (size_t)(t - 1) * 3 * n;
+    const double *b = m->tbuf + (size_t)(t - 1) * 3 * st;
     for (size_t i = 0; i < n; i++) {
       v->ux[i] += b[i];
-      v->uy[i] += b[n + i];
-      v->uz[i] += b[2 * n + i];
+      v->uy[i] += b[st + i];
+      v->uz[i] += b[2 * st + i];
     }
   }
 }

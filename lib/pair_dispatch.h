@@ -8,11 +8,19 @@
 /* The variant in use (never NULL). */
 const fib_pair_kernels *fib_pair_kernels_current(void);
 
-/* Doubles of structure-of-arrays workspace for n beads: x y z zm fx fy fz ux uy
- * uz exz, n each. */
-#define FIB_SOA_DOUBLES(n) (11 * (n))
+/* Each structure-of-arrays column holds n beads and FIB_SOA_PAD padding beads
+ * (zero force and strain, a finite position) so that the vector variants run
+ * every row's pair loop to a whole number of vectors (pair_kernels.c), never
+ * into a scalar remainder. */
+#define FIB_SOA_PAD 8
+#define FIB_SOA_STRIDE(n) ((n) + FIB_SOA_PAD)
 
-/* The view of that workspace w (FIB_SOA_DOUBLES(n) doubles); *exz its last n. */
+/* Doubles of structure-of-arrays workspace for n beads: x y z zm fx fy fz ux uy
+ * uz exz, FIB_SOA_STRIDE(n) each. */
+#define FIB_SOA_DOUBLES(n) (11 * FIB_SOA_STRIDE(n))
+
+/* The view of that workspace w (FIB_SOA_DOUBLES(n) doubles), its padding beads
+ * set; *exz its last column.  The caller fills beads 0 .. n-1. */
 fib_soa fib_soa_view(double *w, size_t n, double **exz);
 
 /* v->ux..uz = the mobility pass over all pairs (overwritten; units of mu0). */

@@ -44,6 +44,20 @@
 
 #define INLINE static inline __attribute__((always_inline))
 
+/* Lanes of a vector of doubles: each row's pair loop runs to the next whole
+ * number of vectors past n (into the padding beads of pair_dispatch.h, whose
+ * pairs add exact zeros), so the vectorised loop never ends in a scalar
+ * remainder, which at 100 beads would be a third of the work. */
+#if defined(FIB_ISA_AVX512)
+#define LANES 8
+#elif defined(FIB_ISA_AVX2)
+#define LANES 4
+#else
+#define LANES 1
+#endif
+/* One past the last source of row i. */
+#define ROW_END(i, n) ((i) + 1 + (((n) - (i)-1 + LANES - 1) / LANES) * LANES)
+
 /* The vector variants reduce the target's sums in vector lanes (a different
  * summation order); the scalar reference keeps the sequential one. */
 #if defined(FIB_ISA_AVX2) || defined(FIB_ISA_AVX512)
@@ -123,8 +137,9 @@ INLINE void mf_rows(const fib_soa *v, double a, double h, const int walls, size_
         uiz -= sz;
       }
     }
+    const size_t jend = ROW_END(i, n);
 SIMD_REDUCE
-    for (size_t j = i + 1; j < n; j++) {
+    for (size_t j = i + 1; j < jend; j++) {
       const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
       const double fjx = fx[j], fjy = fy[j], fjz = fz[j];
       const double dxy2 = dx * dx + dy * dy;
@@ -228,8 +243,9 @@ INLINE void st_rows(const fib_soa *v, const double *exz, double a, double h, con
         uiz -= t2;
       }
     }
+    const size_t jend = ROW_END(i, n);
 SIMD_REDUCE
-    for (size_t j = i + 1; j < n; j++) {
+    for (size_t j = i + 1; j < jend; j++) {
       const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j], ej = exz[j];
       double al, be;
       stresslet_ab(dx * dx + dy * dy + dz * dz, a, inva, &al, &be);

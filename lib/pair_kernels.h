@@ -38,9 +38,10 @@
  * with the free part over j != i only (a bead's own stresslet does not move it
  * in free space) and the image part including j = i (the near-wall lag).
  *
- * Arrays: n beads; x, y, z (clamped centres, d), zm = h - z (mirrored heights,
- * walls == 2 only, else unused), fx, fy, fz (forces, already damped); outputs
- * ux, uy, uz overwritten (U / mu0 for the mobility pass, velocities for the
+ * Arrays: n beads, then at least 7 padding beads (zero force and strain, finite
+ * position: pair_dispatch.h) that the vector variants' loops run into; x, y, z
+ * (clamped centres, d), zm = h - z (mirrored heights, walls == 2 only, else
+ * unused), fx, fy, fz (forces, already damped); outputs ux, uy, uz overwritten (U / mu0 for the mobility pass, velocities for the
  * stresslet pass).  walls = 0, 1 or 2.  Nothing allocates; no status (the
  * inputs are the rung's own workspace). */
 #ifndef FIB_PAIR_KERNELS_H
