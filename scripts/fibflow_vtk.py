@@ -45,8 +45,9 @@ import tempfile
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import fibflow_h5 as fh  # noqa: E402
+# This checkout's package (python/fibflow), even when another one is installed.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+import fibflow as fh  # noqa: E402
 
 VTK_LINE = 3  # VTK cell type of a 2-point line segment
 
@@ -137,7 +138,7 @@ def _clear(series, frames):
 
 
 def write_series(run, prefix, every=1, force=False):
-    """Write the series of one run (an h5py Group, see fibflow_h5.open_run).
+    """Write the series of one run (an h5py Group, see fibflow.open_run).
     every: keep frames 0, every, 2*every, ... and the last one.  An existing
     series at PREFIX is replaced only with force.  The frames are written to a
     temporary directory beside PREFIX and renamed into place, the .series file

@@ -3,7 +3,7 @@
 
 Runs the program named by $FIBFLOW (default build/release/fibflow) on a short
 default scene, then checks every path of the section 7 table with h5py, both
-directly and through scripts/fibflow_h5.py, plus what MDAnalysis's H5MD reader
+directly and through the fibflow package (python/fibflow), plus what MDAnalysis's H5MD reader
 needs.  Plain script: prints one line per failure and a last line
 "h5layout: N passed, M failed"; exits non-zero on any failure.
 
@@ -20,7 +20,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
+sys.path.insert(0, os.path.join(ROOT, "python"))
 
 OBS = ("z_mid", "x_mid", "x_M", "z_M", "dx", "dz", "lag", "lag_path", "length",
        "min_gap", "min_wall")
@@ -63,9 +63,9 @@ def finish():
 try:
     import h5py
     import numpy as np
-    import fibflow_h5 as fh
+    import fibflow as fh
 except ImportError as e:
-    check("import h5py, numpy, scripts/fibflow_h5.py", False, e)
+    check("import h5py, numpy, fibflow (python/fibflow)", False, e)
     finish()
 
 
@@ -297,7 +297,7 @@ def check_parameters(run, sweep=False):
 
 
 def check_reader(run, path, F, B, nf):
-    """scripts/fibflow_h5.py gives the same as the direct reads."""
+    """The fibflow package gives the same as the direct reads."""
     t, r = fh.positions(run)
     check("fh.positions shapes", t.shape == (F,) and r.shape == (F, B, 3), (t.shape, r.shape))
     t2, v = fh.observable(run, "z_mid")
@@ -318,12 +318,19 @@ def check_reader(run, path, F, B, nf):
     check("fh.provenance is all str", all(isinstance(x, str) for x in fh.provenance(run).values()))
     _, fp = fh.fiber_positions(run, 1)
     check("fh.fiber_positions(1)", fp.shape == (F, int(np.sum(fh.fiber_index(run) == 1)), 3))
-    args = [sys.executable, os.path.join(ROOT, "scripts", "fibflow_h5.py"), path]
+    args = [sys.executable, "-m", "fibflow", "describe", path]
     if run.name != "/":
         args += ["--run", run.name.rsplit("/", 1)[1]]
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "python"))
+    cp = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                        universal_newlines=True, timeout=120, env=env)
+    check("python -m fibflow describe", cp.returncode == 0 and st in cp.stdout,
+          cp.stdout + cp.stderr)
+    # The old command, now a shim over the package.
+    args[1:4] = [os.path.join(ROOT, "scripts", "fibflow_h5.py")]
     cp = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                         universal_newlines=True, timeout=120)
-    check("fibflow_h5.py CLI summary", cp.returncode == 0 and st in cp.stdout,
+    check("scripts/fibflow_h5.py (shim) summary", cp.returncode == 0 and st in cp.stdout,
           cp.stdout + cp.stderr)
 
 
@@ -384,7 +391,7 @@ def check_file(path, run_id=None):
         guarded("observables", check_observables, run, F, nf, int(params.get("channel.walls", 0)))
         guarded("fibflow", check_fibflow, run, nf)
         guarded("fibflow/continuation", check_continuation, run, nf, run_id is not None)
-        guarded("fibflow_h5 reader", check_reader, run, path, F, B, nf)
+        guarded("fibflow reader", check_reader, run, path, F, B, nf)
         guarded("MDAnalysis needs", check_mdanalysis_needs, run, F, B)
         return params, F, B, run_id
 
