@@ -93,13 +93,19 @@ static char *get_text(hid_t loc, const char *name) {
   return s;
 }
 
-/* A 1-D dataset of n rows written at once. */
-static int put_column(hid_t g, const char *name, hid_t ft, hid_t mt, size_t n, const void *v) {
+/* A 1-D dataset of n rows written at once, with its unit in the attribute the
+ * trajectories use (FIB_H5_UNIT_ATTR; "1" dimensionless, "" a text column), so
+ * a /summary column can be read, plotted or tabulated without knowing the key. */
+static int put_column(hid_t g, const char *name, const char *unit, hid_t ft, hid_t mt, size_t n,
+                      const void *v) {
   hsize_t dims = n;
   int rc = -1;
   hid_t sp = H5Screate_simple(1, &dims, NULL), p = dcpl_plain(), d = -1;
   if (sp >= 0 && p >= 0 && (d = H5Dcreate2(g, name, ft, sp, H5P_DEFAULT, p, H5P_DEFAULT)) >= 0)
-    rc = H5Dwrite(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0 ? -1 : 0;
+    rc = H5Dwrite(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0 ||
+                 fib_h5_attr_str(d, FIB_H5_UNIT_ATTR, unit, 0) < 0
+             ? -1
+             : 0;
   if (d >= 0) H5Dclose(d);
   if (p >= 0) H5Pclose(p);
   if (sp >= 0) H5Sclose(sp);
@@ -115,7 +121,7 @@ static int put_column_str(hid_t g, const char *name, char *const *s, size_t n) {
   if (!buf) return -1;
   for (size_t i = 0; i < n; i++) memcpy(buf + i * w, s[i], strlen(s[i]));
   hid_t t = fib_h5_string_type(w, 0);
-  int rc = t < 0 ? -1 : put_column(g, name, t, t, n, buf);
+  int rc = t < 0 ? -1 : put_column(g, name, "", t, t, n, buf);
   if (t >= 0) H5Tclose(t);
   free(buf);
   return rc;
@@ -613,25 +619,29 @@ int fs_write_summary(outfile *o, const sweep *sw, size_t *n_complete, size_t *n_
       int64_t *x = malloc(n * sizeof *x);
       if (!x) goto h5err;
       for (size_t r = 0; r < n; r++) x[r] = sweep_value(sweep_scene(sw, r), key, &v) ? v.i : 0;
-      bad = put_column(sg, key, H5T_STD_I64LE, H5T_NATIVE_INT64, n, x) < 0;
+      bad = put_column(sg, key, v.unit, H5T_STD_I64LE, H5T_NATIVE_INT64, n, x) < 0;
       free(x);
     } else {
       double *x = malloc(n * sizeof *x);
       if (!x) goto h5err;
       for (size_t r = 0; r < n; r++) x[r] = sweep_value(sweep_scene(sw, r), key, &v) ? v.x : NAN;
-      bad = put_column(sg, key, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, x) < 0;
+      bad = put_column(sg, key, v.unit, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, x) < 0;
       free(x);
     }
     if (bad) goto h5err;
   }
+  /* dz_per_tau is a mean z_mid step per tumble (d); the two rates are slopes
+   * of d against d/v_m, i.e. velocities (v_m); doc/model.md section 6. */
   static const char *const dnames[5] = {"tau1", "tau2", "dz_per_tau", "migration_rate", "lag_rate"};
+  static const char *const dunits[5] = {"d/v_m", "d/v_m", "d", "v_m", "v_m"};
   if (put_column_str(sg, "status", status, n) < 0 ||
-      put_column(sg, "n_flips", H5T_STD_I64LE, H5T_NATIVE_INT64, n, n_flips) < 0)
+      put_column(sg, "n_flips", "1", H5T_STD_I64LE, H5T_NATIVE_INT64, n, n_flips) < 0)
     goto h5err;
   for (int c = 0; c < 5; c++)
-    if (put_column(sg, dnames[c], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, col_d[c]) < 0) goto h5err;
-  if (put_column(sg, "n_rhs", H5T_STD_I64LE, H5T_NATIVE_INT64, n, n_rhs) < 0 ||
-      put_column(sg, "cpu_s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, cpu) < 0)
+    if (put_column(sg, dnames[c], dunits[c], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, col_d[c]) < 0)
+      goto h5err;
+  if (put_column(sg, "n_rhs", "1", H5T_STD_I64LE, H5T_NATIVE_INT64, n, n_rhs) < 0 ||
+      put_column(sg, "cpu_s", "s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n, cpu) < 0)
     goto h5err;
   if (*n_complete == n) {
     hid_t g = H5Gopen2(o->file, "sweep", H5P_DEFAULT);
