@@ -331,6 +331,7 @@ def animation(run, outdir, name, max_frames=120, caption=""):
 
 
 def main(argv=None):
+    """The command line (see the module docstring); returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[1],
                                  epilog="Any fibflow or fibflow-sweep file; see the module docstring.")
     ap.add_argument("files", nargs="+", help="fibflow (.h5) or fibflow-sweep files")

@@ -6,6 +6,7 @@ describe  a short summary of each run in FILE (status, work, flips, tau)
 """
 
 import argparse
+import os
 import sys
 
 import h5py
@@ -86,6 +87,11 @@ def main(argv=None):
                 out.write(sweep_summary(f).format())
                 return 0
             return _describe_file(f, a.file, a.run, out)
+    except BrokenPipeError:
+        # the reader of the table (head, ...) left: not an error of the file;
+        # stdout is pointed at /dev/null so the interpreter's final flush is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (OSError, KeyError, ValueError) as e:
         print("%s: %s" % (a.file, e), file=sys.stderr)
         return 1
