@@ -4,7 +4,7 @@
  *   fibflow --continue OUT.h5 [--set run.t_end=T]... -o NEW.h5
  *   fibflow --replay OUT.h5 [--run ID] [--set section.key=value]... -o NEW.h5
  *   fibflow mobility [SCENE.ini] [--set section.key=value]...
- *   fibflow --help | --version
+ *   fibflow --help | --version (-h, -V)
  *
  * A thin layer over the library (style.md): read and validate the scene
  * (fib_ini), create the output, run, report.  Exit status: 0 when the run
@@ -112,7 +112,7 @@ static int parse_args(int argc, char **argv, options *o) {
         continue;
       } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
         o->help = 1;
-      } else if (strcmp(a, "--version") == 0) {
+      } else if (strcmp(a, "-V") == 0 || strcmp(a, "--version") == 0) {
         o->version = 1;
       } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
         o->quiet = 1;
@@ -178,7 +178,7 @@ static void print_help(void) {
         "      --run ID             with --replay of a fibflow-sweep file: the run /runs/ID\n"
         "  -q, --quiet              no progress line, no summary\n"
         "  -h, --help               this text\n"
-        "      --version            version and git revision\n"
+        "  -V, --version            version and git revision\n"
         "  mobility                 print the dense mobility M and the ambient velocities\n"
         "                           U_amb of the initial configuration (U = M F + U_amb)\n"
         "                           as text: '#' header lines, \"bead i x y z\" lines, a\n"

@@ -145,6 +145,13 @@ why=""
 grep -q '^fibflow [0-9]' "$tmp/out" || why="$why no version: $(cat "$tmp/out");"
 result version "$why"
 
+# -V is --version, as for fibflow-sweep (issue 15).
+why=""
+"$FIBFLOW" -V >"$tmp/out" 2>"$tmp/err" || why=" -V failed: $(head -c 200 "$tmp/err");"
+grep -q '^fibflow [0-9]' "$tmp/out" || why="$why no version: $(cat "$tmp/out");"
+[ -s "$tmp/err" ] && why="$why stderr not empty;"
+result version-V "$why"
+
 mkdir good && cd good || exit 1
 why=""
 "$FIBFLOW" --set run.t_end=50 --set run.dt_out=10 -o ok.h5 --quiet >"$tmp/out" 2>"$tmp/err"
