@@ -311,19 +311,42 @@ static void format_duration(double s, char *buf, size_t len) {
   else snprintf(buf, len, "%dh%02dm", (int)(s / 3600), (int)(s / 60) % 60);
 }
 
+/* FLIPS_LISTED fibers' counts are listed one by one ("3,2,4"); beyond, the
+ * line gives the range ("2..5 of 12 fibers") so that it stays one short line. */
+#define FLIPS_LISTED 8
+static void format_flips(const size_t *flips, size_t n, char *buf, size_t len) {
+  size_t used = 0;
+  buf[0] = '\0';
+  if (n > FLIPS_LISTED) {
+    size_t lo = flips[0], hi = flips[0];
+    for (size_t f = 1; f < n; f++) {
+      if (flips[f] < lo) lo = flips[f];
+      if (flips[f] > hi) hi = flips[f];
+    }
+    snprintf(buf, len, "%zu..%zu of %zu fibers", lo, hi, n);
+    return;
+  }
+  for (size_t f = 0; f < n && used < len; f++) {
+    int k = snprintf(buf + used, len - used, "%s%zu", f ? "," : "", flips[f]);
+    if (k < 0) return;
+    used += (size_t)k;
+  }
+}
+
 /* Progress after the first 2 s: rewritten in place at most twice a second on
  * a terminal, else one line every 10 s (a log file stays readable). */
-static void on_progress(void *ctx, double t, double t_end, unsigned long steps, size_t flips) {
+static void on_progress(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
+                        size_t n_fibers) {
   driver *d = ctx;
   if (d->quiet) return;
   double now = now_s(), el = now - d->t_start;
   if (el < 2 || now - d->t_last_print < (d->tty ? 0.5 : 10)) return;
   d->t_last_print = now;
-  char eta[32];
+  char eta[32], fl[64];
   format_duration(t > 0 ? el * (t_end - t) / t : -1, eta, sizeof eta);
-  char line[160];
-  snprintf(line, sizeof line, "t = %.6g / %.6g  steps %lu  flips %zu  ETA %s", t, t_end, steps,
-           flips, eta);
+  format_flips(flips, n_fibers, fl, sizeof fl);
+  char line[200];
+  snprintf(line, sizeof line, "t = %.6g / %.6g  steps %lu  flips %s  ETA %s", t, t_end, steps, fl, eta);
   if (d->tty) {
     fprintf(stderr, "\r%-72s", line);
     d->printed = 1;

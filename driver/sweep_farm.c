@@ -43,9 +43,10 @@ static int on_frame(void *ctx, const fib_frame *fr) {
 }
 
 /* Called at every output frame: a worker notices rank 0's interrupt. */
-static void on_progress(void *ctx, double t, double t_end, unsigned long steps, size_t flips) {
+static void on_progress(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
+                        size_t n_fibers) {
   run_ctx *c = ctx;
-  (void)t, (void)t_end, (void)steps, (void)flips;
+  (void)t, (void)t_end, (void)steps, (void)flips, (void)n_fibers;
   if (!c->poll_master) return;
   int flag = 0;
   MPI_Iprobe(0, TAG_INTERRUPT, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);

@@ -95,8 +95,11 @@ typedef struct fib_run_hooks {
   /* Every output frame; a non-zero return stops the run, which then returns FIB_EIO
    * (its summary still says how far it got). */
   int (*frame)(void *ctx, const fib_frame *fr);
-  /* Progress at every output frame: time, steps, flips so far (fiber 1). */
-  void (*progress)(void *ctx, double t, double t_end, unsigned long steps, size_t flips);
+  /* Progress at every output frame: time t and run.t_end (d/v_m), accepted steps
+   * so far, and flips[n_fibers], each fiber's flips so far in fiber order
+   * (owned by the run, valid for the duration of the call). */
+  void (*progress)(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
+                   size_t n_fibers);
   void *ctx;
   volatile sig_atomic_t *interrupt; /* set by a signal handler: ends as interrupted */
 } fib_run_hooks;

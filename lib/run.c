@@ -45,6 +45,7 @@ struct fib_run {
   double *xM0;      /* [nf] */
   fib_fiber_result *fr; /* [nf] */
   size_t *cap;      /* [nf] capacity of the flip arrays */
+  size_t *n_flips;  /* [nf] flips so far, the progress hook's copy */
   lsq *lag;         /* [nf] */
   fib_run_summary sum;
   fib_run_state state; /* where the run stopped (arrays below; xM0 and fr shared) */
@@ -75,6 +76,7 @@ void fib_run_free(fib_run *run) {
     }
   free(run->fr);
   free(run->cap);
+  free(run->n_flips);
   free(run->lag);
   free(run->fib);
   free(run->first);
@@ -167,6 +169,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   run->xM0 = calloc(run->nf, sizeof *run->xM0);
   run->fr = calloc(run->nf, sizeof *run->fr);
   run->cap = calloc(run->nf, sizeof *run->cap);
+  run->n_flips = calloc(run->nf, sizeof *run->n_flips);
   run->lag = calloc(run->nf, sizeof *run->lag);
   run->st_y = calloc(run->dim, sizeof *run->st_y);
   run->st_lag = calloc(6 * run->nf, sizeof *run->st_lag);
@@ -192,7 +195,7 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     if (!run->Mpd) goto fail;
   }
   if (!run->fib || !run->first || !run->F || !run->r3 || !run->u3 || !run->r3h || !run->qlab || !run->obs || !run->obs_ev || !run->xM0 || !run->fr ||
-      !run->cap || !run->lag || !run->mob || !run->st_y || !run->st_lag || !run->side)
+      !run->cap || !run->n_flips || !run->lag || !run->mob || !run->st_y || !run->st_lag || !run->side)
     goto fail;
   for (size_t f = 0; f < run->nf; f++) {
     const fib_fiber_spec *sp = &s->fiber[f];
@@ -640,7 +643,10 @@ static int on_output(double t, const double *ys, void *ctx) {
       return FIB_END_SOLVER_FAILURE;
     }
   }
-  if (h && h->progress) h->progress(h->ctx, t, run->scene->t_end, run->steps, run->fr[0].n_flips);
+  if (h && h->progress) {
+    for (size_t f = 0; f < nf; f++) run->n_flips[f] = run->fr[f].n_flips;
+    h->progress(h->ctx, t, run->scene->t_end, run->steps, run->n_flips, nf);
+  }
   return 0;
 }
 

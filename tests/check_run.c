@@ -258,6 +258,46 @@ START_TEST(test_wall_repulsion_force) {
 }
 END_TEST
 
+/* What the progress hook saw last. */
+typedef struct { size_t calls, n_fibers, flips[4]; int differed; } seen_progress;
+
+static void watch_progress(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
+                           size_t n_fibers) {
+  seen_progress *p = ctx;
+  (void)t, (void)t_end, (void)steps;
+  p->calls++;
+  p->n_fibers = n_fibers;
+  for (size_t f = 0; f < n_fibers && f < 4; f++) p->flips[f] = flips[f];
+  for (size_t f = 1; f < n_fibers; f++) p->differed |= flips[f] != flips[0];
+}
+
+/* The progress hook gets every fiber's flip count, not fiber 1's alone: at the
+ * final frame they are the summary's, and on the way (fibers at different
+ * heights tumble at different rates) they differ. */
+START_TEST(test_progress_every_fiber) {
+  const char *kv[] = {"model.rung=rpy", "fiber.N=8", "fiber.z0=10", "fiber.2.z0=35",
+                      "run.max_flips=3", "run.dt_out=5", NULL};
+  fib_scene *s = fib_test_scene(kv);
+  int st;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(run != NULL, "%s", msg);
+  seen_progress p;
+  memset(&p, 0, sizeof p);
+  fib_run_hooks h = {NULL, watch_progress, &p, NULL};
+  ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  ck_assert_uint_gt(p.calls, 1);
+  ck_assert_uint_eq(p.n_fibers, 2);
+  for (size_t f = 0; f < 2; f++) ck_assert_uint_eq(p.flips[f], sum->fiber[f].n_flips);
+  ck_assert_uint_ge(p.flips[0], 3);
+  ck_assert_uint_ge(p.flips[1], 3);
+  ck_assert(p.differed);
+  fib_run_free(run);
+  fib_scene_free(s);
+}
+END_TEST
+
 /* Oracle: for the free rung U = v0(r) + Faxen + mu0 F(r) exactly, so the
  * "frozen mobility" Jacobian mu0 dF/dr + grad v0 is the exact Jacobian: it
  * must equal central differences of the right-hand side, in 3D and planar
@@ -313,6 +353,7 @@ static Suite *run_suite(void) {
   tcase_add_test(tc, test_planar_dimension);
   tcase_add_test(tc, test_wall_repulsion_force);
   tcase_add_test(tc, test_frozen_jacobian_free_rung);
+  tcase_add_test(tc, test_progress_every_fiber);
   suite_add_tcase(s, tc);
   return s;
 }
