@@ -286,6 +286,11 @@ done:
 
 /* ---- the run ------------------------------------------------------------- */
 
+/* Seconds between progress lines when stderr is not a terminal (a batch log):
+ * FIBFLOW_PROGRESS_S, else this. */
+#define LOG_PROGRESS_S 60.0
+static double log_progress_s = LOG_PROGRESS_S;
+
 typedef struct driver {
   fib_h5 *w;
   int quiet, tty;
@@ -333,16 +338,19 @@ static void format_flips(const size_t *flips, size_t n, char *buf, size_t len) {
   }
 }
 
-/* Progress after the first 2 s: rewritten in place at most twice a second on
- * a terminal, else one line every 10 s (a log file stays readable). */
+/* Progress: on a terminal after the first 2 s, rewritten in place at most
+ * twice a second; in a log (stderr not a terminal) one plain line every
+ * log_progress_s of wall time, so a batch job shows it is alive without
+ * filling its log.  Lines come at output frames only (the run calls back
+ * there), so a long run.dt_out spaces them further. */
 static void on_progress(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
                         size_t n_fibers) {
   driver *d = ctx;
   if (d->quiet) return;
   double now = now_s(), el = now - d->t_start;
-  if (el < 2 || now - d->t_last_print < (d->tty ? 0.5 : 10)) return;
+  if (d->tty ? el < 2 || now - d->t_last_print < 0.5 : now - d->t_last_print < log_progress_s) return;
   d->t_last_print = now;
-  char eta[32], fl[64];
+  char eta[32], fl[64], elapsed[32];
   format_duration(t > 0 ? el * (t_end - t) / t : -1, eta, sizeof eta);
   format_flips(flips, n_fibers, fl, sizeof fl);
   char line[200];
@@ -351,8 +359,24 @@ static void on_progress(void *ctx, double t, double t_end, unsigned long steps, 
     fprintf(stderr, "\r%-72s", line);
     d->printed = 1;
   } else {
-    fprintf(stderr, "fibflow: %s\n", line);
+    format_duration(el, elapsed, sizeof elapsed);
+    fprintf(stderr, "fibflow: %s  elapsed %s\n", line, elapsed);
   }
+}
+
+/* FIBFLOW_PROGRESS_S: seconds >= 0 (0: a line at every output frame). */
+static int read_progress_env(void) {
+  const char *v = getenv("FIBFLOW_PROGRESS_S");
+  if (!v) return 0;
+  char *end;
+  errno = 0;
+  double x = strtod(v, &end);
+  while (end != v && (*end == ' ' || *end == '\t')) end++;
+  if (end == v || *end || errno || !(x >= 0) || x > 1e9)
+    return driver_say(EXIT_BAD_INPUT, "fibflow: FIBFLOW_PROGRESS_S = \"%s\": not a number of seconds in "
+                      "[0, 1e9] (the interval of progress lines when stderr is not a terminal)", v);
+  log_progress_s = x;
+  return 0;
 }
 
 /* Up to `max` numbers of a list, "a, b, c, ..." */
@@ -738,6 +762,10 @@ int main(int argc, char **argv) {
     else printf("fibflow %s (library %s, git %s)\n", FIB_VERSION, fib_version(), fib_git_revision());
     free(o.sets);
     return fflush(stdout) ? EXIT_INTERNAL : 0;
+  }
+  if ((code = read_progress_env())) {
+    free(o.sets);
+    return code;
   }
   if (o.cont || o.replay) {
     char *cl = driver_command_line(argc, argv);

@@ -130,6 +130,12 @@ bad mobility-with-o '' 'not an option here' mobility -o x.h5
 export FIBFLOW_ISA=sse9
 bad isa-unknown '' 'FIBFLOW_ISA|"sse9"|scalar, avx2, avx512'
 unset FIBFLOW_ISA
+# FIBFLOW_PROGRESS_S sets the interval of progress lines in a log.
+export FIBFLOW_PROGRESS_S=soon
+bad progress-s-word '' 'FIBFLOW_PROGRESS_S|"soon"|seconds'
+export FIBFLOW_PROGRESS_S=-1
+bad progress-s-negative '' 'FIBFLOW_PROGRESS_S|"-1"|seconds'
+unset FIBFLOW_PROGRESS_S
 
 # ---- what must work ------------------------------------------------------------
 why=""
@@ -161,6 +167,31 @@ rc=$?
 [ -e ok.h5.part ] && why="$why ok.h5.part left;"
 [ -s "$tmp/err" ] && why="$why --quiet printed: $(head -c 200 "$tmp/err");"
 result good-run "$why"
+
+# Progress in a log (issue 15): with stderr a file, plain lines ending in a
+# newline (no carriage return) every FIBFLOW_PROGRESS_S seconds (0: at every
+# output frame), each fiber's flips in fiber order; --quiet silences them.
+why=""
+FIBFLOW_PROGRESS_S=0 "$FIBFLOW" --set fiber.N=10 --set fiber.2.z0=30 --set run.dt_out=50 \
+  -o prog.h5 >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ "$rc" -eq 0 ] || why=" exit $rc: $(head -c 300 "$tmp/err");"
+np=$(grep -c '^fibflow: t = [0-9.e+]* / 20000  steps [0-9]*  flips [0-9]*,[0-9]*  ETA .*  elapsed ' "$tmp/err")
+[ "$np" -ge 10 ] || why="$why $np progress lines, want >= 10: $(head -c 300 "$tmp/err");"
+tr -d '\n' <"$tmp/err" | grep -q "$(printf '\r')" && why="$why a carriage return in the log;"
+# The last line before the summary: fiber 1 (z0 = 15) has flipped more often than fiber 2 (z0 = 30).
+last=$(grep '^fibflow: t = ' "$tmp/err" | tail -1)
+echo "$last" | grep -qE ' flips [5-9],3 ' || why="$why last progress line $last, want flips 5..9,3;"
+result progress-log "$why"
+why=""
+FIBFLOW_PROGRESS_S=0 "$FIBFLOW" --set run.t_end=200 --set run.dt_out=10 -q -o progq.h5 >"$tmp/out" 2>"$tmp/err"
+[ -s "$tmp/err" ] && why=" --quiet printed: $(head -c 200 "$tmp/err");"
+result progress-log-quiet "$why"
+# The default interval is a minute: a short run writes no progress line.
+why=""
+"$FIBFLOW" --set run.t_end=200 --set run.dt_out=10 -o progd.h5 >"$tmp/out" 2>"$tmp/err"
+grep -q '^fibflow: t = ' "$tmp/err" && why=" a progress line within a minute: $(head -c 200 "$tmp/err");"
+result progress-log-default "$why"
 
 # An existing output file survives every failure: parse, validation, option.
 echo keep >keep.h5
