@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "driver_util.h"
+#include "fib_ini.h"
 #include "fib_output.h"
 #include "fib_status.h"
 
@@ -52,3 +53,25 @@ int driver_exit_code(int status) {
   return (status == FIB_ENOMEM || status == FIB_EINTERNAL) ? EXIT_INTERNAL : EXIT_BAD_INPUT;
 }
 
+
+const char *driver_rtol_advice(double rtol) {
+  if (!(rtol > DRIVER_RTOL_ADVISED)) return NULL;
+  return "warning: above 1e-3 the flips and tumbling times are not resolved; the value is used "
+         "(README \"Speed against accuracy\": the default 1e-7 suffices, 1e-8 near a wall)";
+}
+
+int driver_rtol_warning(const fib_ini *ini, char *msg, size_t len) {
+  const fib_scene *s = fib_ini_scene(ini);
+  const char *why = driver_rtol_advice(s->rtol), *src, *val;
+  int line;
+  if (!why) return 0;
+  if (!fib_ini_origin(ini, "run.rtol", &src, &line, &val))
+    snprintf(msg, len, "run.rtol = %.15g: %s", s->rtol, why);
+  else if (line > 0)
+    snprintf(msg, len, "%s:%d: run.rtol = %s: %s", src, line, val, why);
+  else if (strcmp(src, "--set") == 0)
+    snprintf(msg, len, "--set run.rtol=%s: %s", val, why);
+  else
+    snprintf(msg, len, "%s %s: %s", src, val, why);
+  return 1;
+}

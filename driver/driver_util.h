@@ -4,6 +4,9 @@
 #ifndef DRIVER_UTIL_H
 #define DRIVER_UTIL_H
 
+#include <stddef.h>
+#include "fib_ini.h"
+
 /* The program's argv joined by spaces and shell-quoted where needed, so the
  * command can be re-run from the provenance it is written to.  Newly allocated
  * (free it); NULL when out of memory. */
@@ -24,5 +27,19 @@ int driver_say(int code, const char *fmt, ...)
 /* The exit status of a library status: out of memory and internal errors are
  * internal failures (1), everything else is bad input (2). */
 int driver_exit_code(int status);
+
+/* run.rtol above this is accepted but warned about: the README's advice
+ * ("Speed against accuracy": flips are not resolved beyond about 1e-3). */
+#define DRIVER_RTOL_ADVISED 1e-3
+
+/* The warning's text after "WHERE: run.rtol = VALUE: " for a run.rtol of
+ * rtol (static storage), or NULL when rtol <= DRIVER_RTOL_ADVISED. */
+const char *driver_rtol_advice(double rtol);
+
+/* One line in msg[0..len) warning about the scene's run.rtol where it was
+ * given ("FILE:LINE: run.rtol = VALUE: warning: ...", "--set run.rtol=VALUE:
+ * warning: ..."), when above DRIVER_RTOL_ADVISED: then 1, else 0 (msg
+ * untouched).  Not an error: the run goes on. */
+int driver_rtol_warning(const fib_ini *ini, char *msg, size_t len);
 
 #endif

@@ -459,6 +459,9 @@ static int run_scene(const options *o, fib_ini *ini, const char *command_line, c
     fib_ini_report(ini, "output.file", st, why, msg, sizeof msg);
     return driver_say(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
   }
+  /* Only now, with nothing left to refuse, so that bad input stays one line;
+   * and even with --quiet, which silences progress, not advice. */
+  if (driver_rtol_warning(ini, msg, sizeof msg)) driver_say(0, "%s", msg);
   driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
   d.t_last_print = d.t_start;
   /* A continued run's file holds the whole run: the stored frames first. */

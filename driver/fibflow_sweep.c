@@ -79,6 +79,17 @@ static void install_signals(void) {
 
 /* ---- main ---------------------------------------------------------------------- */
 
+static void say_line(void *ctx, const char *line) {
+  (void)ctx;
+  driver_say(0, "%s", line);
+}
+
+/* Rank 0 only, once the sweep will go ahead (a refused sweep stays one line). */
+static void warn(const sweep *sw, const fib_ini *ini) {
+  if (fs_rank == 0) sweep_warnings(sw, ini, say_line, NULL);
+}
+
+
 #if defined(__SANITIZE_ADDRESS__)
 #define FIB_SWEEP_ASAN 1
 #elif defined(__has_feature)
@@ -179,6 +190,7 @@ int main(int argc, char **argv) {
   if (stream) {
     msg[0] = '\0';
     if (fs_rank == 0) {
+      warn(sw, ini);
       code = fs_stream_runs(sw, ini, opt.sweep_file, opt.resume ? out_path : NULL, text, msg,
                             sizeof msg);
       if (code && msg[0]) driver_say(0, "%s", msg);
@@ -205,6 +217,7 @@ int main(int argc, char **argv) {
     }
     code = fs_agree(code, msg);
     if (!code && fs_rank == 0) {
+      warn(sw, ini);
       fs_print_runs(sw, order, have ? out.done : NULL);
       if (fflush(stdout)) code = EXIT_INTERNAL;
     }
@@ -225,6 +238,7 @@ int main(int argc, char **argv) {
     goto cleanup2;
   }
   install_signals();
+  warn(sw, ini);
 
   if (fs_rank == 0) {
     char *cl = driver_command_line(argc, argv);

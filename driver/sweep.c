@@ -567,6 +567,33 @@ int sweep_expand(sweep *sw, const fib_ini *ini, const char *file, char *msg, siz
   return st;
 }
 
+size_t sweep_warnings(const sweep *sw, const fib_ini *ini, void (*say)(void *ctx, const char *line),
+                      void *ctx) {
+  char line[1024], sl[80], si[80];
+  int k = find_key(sw, "run.rtol");
+  if (k < 0) {
+    if (!driver_rtol_warning(ini, line, sizeof line)) return 0;
+    say(ctx, line);
+    return 1;
+  }
+  /* Items passed fib_scene_set, so they are numbers; "0.1" and "1e-1" (a zip
+   * group may hold both) are one value and one warning. */
+  const skey *K = &sw->key[k];
+  size_t n = 0;
+  for (size_t i = 0; i < K->n; i++) {
+    double x = strtod(K->item[i], NULL);
+    const char *why = driver_rtol_advice(x);
+    int seen = 0;
+    for (size_t j = 0; j < i && !seen; j++) seen = strtod(K->item[j], NULL) == x;
+    if (!why || seen) continue;
+    snprintf(line, sizeof line, "%s:%d: sweep.run.rtol = %s: value %zu \"%s\": %s", K->source, K->line,
+             show(K->text, sl, sizeof sl), i + 1, show(K->item[i], si, sizeof si), why);
+    say(ctx, line);
+    n++;
+  }
+  return n;
+}
+
 typedef struct cost_row {
   double cost;
   size_t run;

@@ -80,6 +80,16 @@ int sweep_count(sweep *sw, const char *file, char *msg, size_t len);
 int sweep_build(sweep *sw, const fib_ini *ini, const char *file, size_t r, fib_scene **scene,
                 char id[SWEEP_ID_LEN], char *msg, size_t len);
 
+/* Warnings about values that are valid but ill-advised, one line each through
+ * say(ctx, line): run.rtol above DRIVER_RTOL_ADVISED (driver_util.h), once per
+ * distinct value -- at the [sweep] line and item when run.rtol is swept
+ * ("FILE:LINE: sweep.run.rtol = LIST: value I \"ITEM\": warning: ..."), else
+ * where the base scene gave it (driver_rtol_warning).  Works after
+ * sweep_count (it reads the lists, not the runs).  Returns the number of
+ * warnings. */
+size_t sweep_warnings(const sweep *sw, const fib_ini *ini, void (*say)(void *ctx, const char *line),
+                      void *ctx);
+
 /* Number of runs (after sweep_expand or sweep_count). */
 size_t sweep_runs(const sweep *sw);
 

@@ -253,6 +253,56 @@ START_TEST(test_too_many_runs) {
 }
 END_TEST
 
+/* ---- warnings ----------------------------------------------------------------- */
+
+typedef struct said {
+  size_t n;
+  char line[4][512];
+} said;
+
+static void keep_line(void *ctx, const char *line) {
+  said *w = ctx;
+  ck_assert_msg(!strchr(line, '\n'), "not one line: %s", line);
+  if (w->n < 4) snprintf(w->line[w->n], sizeof w->line[0], "%s", line);
+  w->n++;
+}
+
+/* run.rtol above 1e-3 is warned about once per distinct value, where it was
+ * given, and not at all at or below 1e-3; the sweep still expands. */
+START_TEST(test_rtol_warnings) {
+  said w;
+  memset(&w, 0, sizeof w);
+  expand_ok("[sweep]\nfiber.z0 = 5, 10, 15, 20, 25\nrun.rtol = 1e-1, 1e-3, 0.1, 2e-3, 1e-8\n"
+            "[sweep.zip]\nkeys = fiber.z0, run.rtol\n");
+  ck_assert_uint_eq(sweep_runs(S), 5);
+  ck_assert_uint_eq(sweep_warnings(S, I, keep_line, &w), 2);
+  ck_assert_uint_eq(w.n, 2);
+  const char *pre = "test.ini:3: sweep.run.rtol = 1e-1, 1e-3, 0.1, 2e-3, 1e-8: value ";
+  ck_assert_msg(strncmp(w.line[0], pre, strlen(pre)) == 0, "%s", w.line[0]);
+  ck_assert_ptr_nonnull(strstr(w.line[0], "value 1 \"1e-1\": warning: above 1e-3"));
+  ck_assert_ptr_nonnull(strstr(w.line[1], "value 4 \"2e-3\": warning: above 1e-3"));
+  ck_assert_ptr_nonnull(strstr(w.line[1], "README"));
+  /* Not swept: once, at the base scene's line, whatever the number of runs. */
+  teardown();
+  setup();
+  memset(&w, 0, sizeof w);
+  expand_ok("[run]\nrtol = 0.01\n[sweep]\nfiber.z0 = 5, 10, 15\n");
+  ck_assert_uint_eq(sweep_warnings(S, I, keep_line, &w), 1);
+  ck_assert_msg(strncmp(w.line[0], "test.ini:2: run.rtol = 0.01: warning: ", 38) == 0, "%s", w.line[0]);
+  /* At or below 1e-3: nothing. */
+  teardown();
+  setup();
+  memset(&w, 0, sizeof w);
+  expand_ok("[run]\nrtol = 1e-3\n[sweep]\nfiber.z0 = 5, 10\n");
+  ck_assert_uint_eq(sweep_warnings(S, I, keep_line, &w), 0);
+  teardown();
+  setup();
+  expand_ok("[sweep]\nrun.rtol = 1e-3, 1e-7\n");
+  ck_assert_uint_eq(sweep_warnings(S, I, keep_line, &w), 0);
+  ck_assert_uint_eq(w.n, 0);
+}
+END_TEST
+
 /* ---- the vm = 1 equivalent ------------------------------------------------- */
 
 static double equiv(const sweep_equiv *eq, size_t n, const char *key) {
@@ -421,6 +471,7 @@ static Suite *sweep_suite(void) {
   tcase_add_test(c, test_ids);
   tcase_add_loop_test(c, test_bad_sweep, 0, (int)(sizeof bad_cases / sizeof bad_cases[0]));
   tcase_add_test(c, test_too_many_runs);
+  tcase_add_test(c, test_rtol_warnings);
   suite_add_tcase(s, c);
   TCase *e = tcase_create("equivalent");
   tcase_add_checked_fixture(e, setup, teardown);

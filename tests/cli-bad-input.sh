@@ -193,6 +193,34 @@ why=""
 grep -q '^fibflow: t = ' "$tmp/err" && why=" a progress line within a minute: $(head -c 200 "$tmp/err");"
 result progress-log-default "$why"
 
+# run.rtol above 1e-3 (README: flips not resolved) is a warning where it was
+# given, not an error: the run goes on; --quiet keeps it; none at 1e-3.
+rtol_case() { # NAME NEEDLE|"" ARGS...: exit 0, a file, and the warning line or none
+  name=$1 needle=$2
+  shift 2
+  why=""
+  rm -f rtol.h5
+  "$FIBFLOW" "$@" -q -o rtol.h5 >"$tmp/out" 2>"$tmp/err"
+  rc=$?
+  [ "$rc" -eq 0 ] || why=" exit $rc;"
+  [ -f rtol.h5 ] || why="$why no rtol.h5;"
+  nw=$(grep -c 'warning' "$tmp/err")
+  if [ -n "$needle" ]; then
+    [ "$nw" -eq 1 ] && [ "$(wc -l <"$tmp/err")" -eq 1 ] || why="$why $nw warnings, want one line;"
+    grep -qF -- "$needle" "$tmp/err" || why="$why no \"$needle\";"
+    grep -q 'above 1e-3.*README' "$tmp/err" || why="$why no advice;"
+  else
+    [ -s "$tmp/err" ] && why="$why printed;"
+  fi
+  [ -n "$why" ] && why="$why stderr: $(head -c 300 "$tmp/err")"
+  result "$name" "$why"
+}
+printf '[run]\nt_end = 200\nrtol = 0.1\n' >rtol.ini
+rtol_case rtol-warn-file 'rtol.ini:3: run.rtol = 0.1: warning: ' rtol.ini
+rtol_case rtol-warn-set '--set run.rtol=1e-1: warning: ' --set run.t_end=200 --set run.rtol=1e-1
+rtol_case rtol-no-warn-1e-3 '' --set run.t_end=200 --set run.rtol=1e-3
+rtol_case rtol-no-warn-default '' --set run.t_end=200
+
 # An existing output file survives every failure: parse, validation, option.
 echo keep >keep.h5
 for args in "--set fiber.N=1" "--set fiber.z0=0.1" "--set model.rung=stokes" "--bogus"; do

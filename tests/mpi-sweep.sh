@@ -100,6 +100,26 @@ solo "$DATA" --dry-run >dry.txt 2>dry.err || why="$why exit $?;"
 [ -e OUT.h5 ] && why="$why wrote a file;"
 result dry-run "$why$(head -c 200 dry.err)"
 
+# run.rtol above 1e-3: a warning once per distinct value (0.1 and 1e-1 are
+# one), at the [sweep] line, on a dry run and a real one; not an error.
+printf '[run]\nt_end = 60\n[sweep]\nfiber.z0 = 5, 10, 15\nrun.rtol = 0.1, 1e-1, 1e-7\n[sweep.zip]\nkeys = fiber.z0, run.rtol\n' >rtol.ini
+for mode in dry real; do
+  why=""
+  if [ $mode = dry ]; then solo rtol.ini --dry-run >rtol.out 2>rtol.err || why=" exit $?;"
+  else solo rtol.ini -o rtol.h5 -q >rtol.out 2>rtol.err || why=" exit $?;"; fi
+  [ "$(grep -c warning rtol.err)" -eq 1 ] || why="$why $(grep -c warning rtol.err) warnings, want 1;"
+  grep -qF 'rtol.ini:5: sweep.run.rtol = 0.1, 1e-1, 1e-7: value 1 "0.1": warning: above 1e-3' rtol.err ||
+    why="$why no warning at rtol.ini:5;"
+  if [ $mode = dry ]; then
+    [ "$(grep -Ec '^ +[0-9]+  [0-9a-f]{16} ' rtol.out)" -eq 3 ] || why="$why not 3 runs listed;"
+  else
+    [ "$(wc -l <rtol.err)" -eq 1 ] || why="$why $(wc -l <rtol.err) lines on stderr with -q;"
+    [ -f rtol.h5 ] || why="$why no rtol.h5;"
+  fi
+  [ -n "$why" ] && why="$why $(head -c 300 rtol.err)"
+  result "rtol-warning-$mode" "$why"
+done
+
 # ---- 1, 2, 3 ranks give the same file -------------------------------------------
 for np in 1 2 3; do
   mpi "$np" "$DATA" -o "np$np.h5" -q >"np$np.out" 2>"np$np.err"
