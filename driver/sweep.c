@@ -1,5 +1,6 @@
 /* sweep.c -- sweep files: [sweep] and [sweep.zip] expanded into runs (sweep.h). */
 #include <ctype.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -102,6 +103,133 @@ static void free_items(char **it, size_t n) {
   free(it);
 }
 
+/* The kind of a scene key: fiber.K.x is fiber.x's; FIB_VALUE_WORD also for an
+ * unknown key (fib_scene_set then says why). */
+static fib_value_kind key_kind(const char *name) {
+  char base[80];
+  if (strncmp(name, "fiber.", 6) == 0 && isdigit((unsigned char)name[6]) && strchr(name + 6, '.'))
+    snprintf(base, sizeof base, "fiber%s", strchr(name + 6, '.'));
+  else
+    snprintf(base, sizeof base, "%s", name);
+  for (const fib_scene_keyinfo *k = fib_scene_keys(); k->key; k++)
+    if (strcmp(k->key, base) == 0) return k->kind;
+  return FIB_VALUE_WORD;
+}
+
+/* One number of a range, the whole (trimmed) text: 1, else 0. */
+static int range_number(const char *p, size_t n, int integer, double *x) {
+  char buf[64], *end;
+  while (n && (*p == ' ' || *p == '\t')) p++, n--;
+  while (n && (p[n - 1] == ' ' || p[n - 1] == '\t')) n--;
+  if (!n || n >= sizeof buf) return 0;
+  memcpy(buf, p, n);
+  buf[n] = '\0';
+  if (integer) {
+    errno = 0;
+    long v = strtol(buf, &end, 10);
+    if (*end || errno) return 0;
+    *x = (double)v;
+    return 1;
+  }
+  *x = strtod(buf, &end);
+  return !*end && isfinite(*x);
+}
+
+/* Items start:stop:step of numeric keys become start, start + step, ...,
+ * (doc/sweeps.md "Ranges"): value i is start + i step, written with %.15g
+ * (integers with %ld), up to the last within 1e-9 |step| of stop (rounding
+ * must not drop a stop that the steps hit: 0.1:0.5:0.1 has 5 values), and
+ * stop itself for that last one when it is within the tolerance.  Errors
+ * name the item (1-based, as given) in why[0..len). */
+static int expand_ranges(const char *name, char ***items, size_t *n, char *why, size_t len) {
+  fib_value_kind kind = key_kind(name);
+  size_t total = 0, has = 0;
+  if (kind == FIB_VALUE_WORD) return FIB_SUCCESS; /* words (a file name) may hold ':' */
+  for (size_t i = 0; i < *n; i++) has += strchr((*items)[i], ':') != NULL;
+  if (!has) return FIB_SUCCESS;
+  int integer = kind == FIB_VALUE_INT;
+  char sv[80];
+  /* First pass: check every range and count the values. */
+  size_t *count = calloc(*n, sizeof *count);
+  double (*rng)[3] = calloc(*n, sizeof *rng);
+  if (!count || !rng) {
+    free(count);
+    free(rng);
+    return fib_error_raise(FIB_ENOMEM, why, len, "out of memory");
+  }
+  int st = FIB_SUCCESS;
+  for (size_t i = 0; i < *n && !st; i++) {
+    const char *it = (*items)[i], *c1 = strchr(it, ':'), *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+    if (!c1) {
+      count[i] = 1;
+      total++;
+      continue;
+    }
+    double *v = rng[i];
+    show(it, sv, sizeof sv);
+    if (!c2 || strchr(c2 + 1, ':')) {
+      st = fib_error_raise(FIB_EVALUE, why, len, "value %zu \"%s\": a range is start:stop:step", i + 1, sv);
+      break;
+    }
+    const char *part[3] = {it, c1 + 1, c2 + 1};
+    size_t plen[3] = {(size_t)(c1 - it), (size_t)(c2 - c1 - 1), strlen(c2 + 1)};
+    for (int j = 0; j < 3 && !st; j++)
+      if (!range_number(part[j], plen[j], integer, &v[j])) {
+        double dummy;
+        st = fib_error_raise(FIB_EVALUE, why, len, "value %zu \"%s\": %s", i + 1, sv,
+                             integer && range_number(part[j], plen[j], 0, &dummy)
+                                 ? "a fractional range for an integer key (start, stop and step must be integers)"
+                                 : "start, stop and step must be numbers");
+      }
+    if (st) break;
+    double q = (v[1] - v[0]) / v[2];
+    if (v[2] == 0)
+      st = fib_error_raise(FIB_EVALUE, why, len, "value %zu \"%s\": step 0", i + 1, sv);
+    else if (!(q >= 0))
+      st = fib_error_raise(FIB_EVALUE, why, len, "value %zu \"%s\": the step goes away from stop "
+                           "(a falling range needs a negative step)", i + 1, sv);
+    else if ((double)total + q + 1 > ITEMS_MAX + 1e-9)
+      st = fib_error_raise(FIB_ERANGE, why, len, "value %zu \"%s\": more than %d values", i + 1, sv,
+                           ITEMS_MAX);
+    else {
+      count[i] = integer ? (size_t)(labs((long)v[1] - (long)v[0]) / labs((long)v[2])) + 1
+                         : (size_t)floor(q + 1e-9) + 1;
+      total += count[i];
+    }
+  }
+  if (!st && total > ITEMS_MAX) st = fib_error_raise(FIB_ERANGE, why, len, "more than %d values", ITEMS_MAX);
+  char **out = st ? NULL : calloc(total ? total : 1, sizeof *out);
+  if (!st && !out) st = fib_error_raise(FIB_ENOMEM, why, len, "out of memory");
+  size_t m = 0;
+  for (size_t i = 0; i < *n && !st; i++) {
+    if (!strchr((*items)[i], ':')) {
+      out[m++] = (*items)[i];
+      (*items)[i] = NULL;
+      continue;
+    }
+    const double *v = rng[i];
+    for (size_t k = 0; k < count[i] && !st; k++) {
+      char num[40];
+      double x = v[0] + (double)k * v[2];
+      if (k + 1 == count[i] && fabs(x - v[1]) <= 1e-9 * fabs(v[2])) x = v[1];
+      if (integer) snprintf(num, sizeof num, "%ld", (long)v[0] + (long)k * (long)v[2]);
+      else snprintf(num, sizeof num, "%.15g", x);
+      if (!(out[m] = dup_str(num))) st = fib_error_raise(FIB_ENOMEM, why, len, "out of memory");
+      else m++;
+    }
+  }
+  free(count);
+  free(rng);
+  if (st) {
+    if (out) free_items(out, m);
+    return st;
+  }
+  free_items(*items, *n);
+  *items = out;
+  *n = total;
+  return FIB_SUCCESS;
+}
+
 sweep *sweep_alloc(void) {
   sweep *sw = calloc(1, sizeof *sw);
   if (!sw) return NULL;
@@ -157,6 +285,10 @@ static int on_sweep(void *ctx, const char *section, const char *name, const char
   if (st == FIB_ERANGE)
     return fib_error_raise(st, why, len, "more than %d values", ITEMS_MAX);
   if (st) return fib_error_raise(st, why, len, "out of memory");
+  if ((st = expand_ranges(name, &items, &n, why, len))) {
+    free_items(items, n);
+    return st;
+  }
   char lib[1024];
   for (size_t i = 0; i < n && !st; i++) {
     if (!items[i][0]) {

@@ -11,6 +11,10 @@
  *   [sweep.zip]          keys whose lists vary together (equal lengths)
  *   keys = fiber.A, fiber.k
  *
+ * An item start:stop:step of a numeric key is a range, expanded in place as
+ * the file is read (doc/sweeps.md "Ranges"): start + i step up to the last
+ * value within 1e-9 |step| of stop, integers for integer keys.
+ *
  * The runs are the Cartesian product of the lists, the zipped keys counting as
  * one factor placed where the first of them stands in [sweep].  Run (row)
  * numbers follow nested loops in file order: the first factor varies slowest.
@@ -54,8 +58,8 @@ void sweep_free(sweep *sw);
 
 /* Register [sweep] and [sweep.zip] with the reader (before reading the file).
  * Their keys are checked as they are read: [sweep] keys must be scene keys
- * (not output.file) with non-empty comma-separated lists whose every item
- * fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
+ * (not output.file) with non-empty comma-separated lists, ranges expanded,
+ * whose every item fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
  * list of at least two distinct names.  FIB_SUCCESS, FIB_EINVAL, FIB_ENOMEM. */
 int sweep_attach(sweep *sw, fib_ini *ini);
 
@@ -98,7 +102,8 @@ size_t sweep_keys(const sweep *sw);
 const char *sweep_key(const sweep *sw, size_t k);
 int sweep_key_zipped(const sweep *sw, size_t k);
 
-/* The text of key k's value in run `run`, as given in the file. */
+/* The text of key k's value in run `run`: as given in the file, or the value's
+ * text expanded from a range (owned by the sweep). */
 const char *sweep_item(const sweep *sw, size_t run, size_t k);
 
 /* The validated scene of run `run` (owned by the sweep). */

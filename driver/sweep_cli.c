@@ -60,6 +60,8 @@ void fs_print_help(void) {
       "  fiber.z0 = 5, 10, 15    the runs are the Cartesian product of the lists\n"
       "  fiber.A = 0.25, 0.5, 1\n"
       "  fiber.k = 2.5, 5, 10\n"
+      "  fiber.N = 10:40:10      a range start:stop:step (10, 20, 30, 40; stop kept when\n"
+      "                          hit within 1e-9 |step|), mixed with items as 1, 5:9:2, 20\n"
       "  [sweep.zip]             keys of [sweep] whose lists vary together\n"
       "  keys = fiber.A, fiber.k (equal lengths)\n"
       "\n"

@@ -151,6 +151,56 @@ START_TEST(test_order_longest_first) {
 }
 END_TEST
 
+/* Ranges start:stop:step expand in place, mix with plain items, fall with a
+ * negative step, keep a stop the steps hit within rounding, and give
+ * integer keys integers. */
+static void expect_items(const char *text, size_t k, const char *const *want) {
+  teardown();
+  setup();
+  expand_ok(text);
+  size_t n = 0;
+  while (want[n]) n++;
+  ck_assert_msg(sweep_runs(S) == n, "%s: %zu runs, want %zu", text, sweep_runs(S), n);
+  for (size_t r = 0; r < n; r++)
+    ck_assert_msg(strcmp(sweep_item(S, r, k), want[r]) == 0, "%s: run %zu: \"%s\", want \"%s\"", text,
+                  r + 1, sweep_item(S, r, k), want[r]);
+}
+
+START_TEST(test_ranges) {
+  static const char *const w1[] = {"5", "10", "15", "20", NULL};
+  expect_items("[sweep]\nfiber.z0 = 5:20:5\n", 0, w1);
+  for (size_t r = 0; r < 4; r++) ck_assert_double_eq(value_x(sweep_scene(S, r), "fiber.z0"), 5.0 * (double)(r + 1));
+  static const char *const w2[] = {"1", "5", "10", "15", "20", "40", NULL};
+  expect_items("[sweep]\nfiber.z0 = 1, 5:20:5, 40\n", 0, w2);
+  /* 0.1 + 2 * 0.1 is not 0.3 in binary; the values are written to 15 digits. */
+  static const char *const w3[] = {"0.1", "0.2", "0.3", "0.4", "0.5", NULL};
+  expect_items("[sweep]\nfiber.A = 0.1:0.5:0.1\n", 0, w3);
+  ck_assert_double_eq(value_x(sweep_scene(S, 2), "fiber.A"), 0.3);
+  /* (0.7 - 0.1) / 0.2 = 2.9999999999999996: the stop is hit within rounding. */
+  static const char *const w4[] = {"0.1", "0.3", "0.5", "0.7", NULL};
+  expect_items("[sweep]\nfiber.A = 0.1:0.7:0.2\n", 0, w4);
+  /* A stop the steps do not hit is not a value. */
+  static const char *const w5[] = {"1", "1.3", "1.6", "1.9", NULL};
+  expect_items("[sweep]\nfiber.A = 1:2:0.3\n", 0, w5);
+  static const char *const w6[] = {"20", "15", "10", "5", NULL};
+  expect_items("[sweep]\nfiber.z0 = 20:5:-5\n", 0, w6);
+  static const char *const w7[] = {"7", NULL};
+  expect_items("[sweep]\nfiber.z0 = 7:7:1\n", 0, w7);
+  static const char *const w8[] = {"8", "12", "16", "20", NULL};
+  expect_items("[sweep]\nfiber.N = 8:20:4\n", 0, w8);
+  ck_assert_double_eq(value_x(sweep_scene(S, 3), "fiber.N"), 20);
+  static const char *const w9[] = {"12", "10", "8", NULL};
+  expect_items("[fiber.2]\nz0 = 30\n[sweep]\nfiber.2.N = 12:8:-2\n", 0, w9);
+  ck_assert_int_eq(sweep_scene(S, 1)->fiber[1].N, 10);
+  /* A zip group counts the expanded values. */
+  teardown();
+  setup();
+  expand_ok("[sweep]\nfiber.z0 = 5:15:5\nfiber.N = 8, 10:12:2\n[sweep.zip]\nkeys = fiber.z0, fiber.N\n");
+  ck_assert_uint_eq(sweep_runs(S), 3);
+  ck_assert_double_eq(value_x(sweep_scene(S, 2), "fiber.N"), 12);
+}
+END_TEST
+
 /* ---- ids -------------------------------------------------------------------- */
 
 START_TEST(test_fnv1a_vectors) {
@@ -230,6 +280,21 @@ static const struct bad_case {
     {"[fiber]\nz0 = 0.3\n[sweep]\nfiber.N = 10, 20\n", FIB_EGEOMETRY, "test.ini:2: fiber.z0 = 0.3: ", "(run 1 of 2: fiber.N = 10)"},
     {"[sweep]\nmodel.rung = rpy, rpy-wall1\n", FIB_EREFUSED, "test.ini:2: model.rung = rpy-wall1: ", "(run 2 of 2"},
     {"[sweep]\nfiber.z0 = 10\nfiber.z0 = 20\n", FIB_EKEY, "test.ini:3: ", "given twice"},
+    {"[sweep]\nfiber.z0 = 5:20:0\n", FIB_EVALUE, "test.ini:2: sweep.fiber.z0 = 5:20:0: ", "value 1 \"5:20:0\": step 0"},
+    {"[sweep]\nfiber.z0 = 1, 5:20:-5\n", FIB_EVALUE, "test.ini:2: sweep.fiber.z0 = 1, 5:20:-5: ",
+     "value 2 \"5:20:-5\": the step goes away from stop"},
+    {"[sweep]\nfiber.z0 = 20:5:5\n", FIB_EVALUE, "test.ini:2: ", "value 1 \"20:5:5\": the step goes away"},
+    {"[sweep]\nfiber.z0 = 5:x:5\n", FIB_EVALUE, "test.ini:2: sweep.fiber.z0 = 5:x:5: ", "must be numbers"},
+    {"[sweep]\nfiber.z0 = 5:20\n", FIB_EVALUE, "test.ini:2: ", "value 1 \"5:20\": a range is start:stop:step"},
+    {"[sweep]\nfiber.z0 = 5:20:5:1\n", FIB_EVALUE, "test.ini:2: ", "a range is start:stop:step"},
+    {"[sweep]\nfiber.z0 = 5:inf:5\n", FIB_EVALUE, "test.ini:2: ", "must be numbers"},
+    {"[sweep]\nfiber.N = 8:12:0.5\n", FIB_EVALUE, "test.ini:2: sweep.fiber.N = 8:12:0.5: ",
+     "value 1 \"8:12:0.5\": a fractional range for an integer key"},
+    {"[sweep]\nfiber.2.N = 8.5:12:1\n", FIB_EVALUE, "test.ini:2: ", "a fractional range for an integer key"},
+    {"[sweep]\nfiber.z0 = 1:2:1e-6\n", FIB_ERANGE, "test.ini:2: sweep.fiber.z0 = 1:2:1e-6: ", "more than 100000 values"},
+    {"[sweep]\nfiber.z0 = 1:50000:1, 50001:100001:1\n", FIB_ERANGE, "test.ini:2: ", "more than 100000 values"},
+    {"[sweep]\nfiber.z0 = 5, 5:10:5\n", FIB_EVALUE, "test.ini:2: ", "value 2 \"5\" repeats value 1"},
+    {"[sweep]\nfiber.N = 1:3:1\n", FIB_ERANGE, "test.ini:2: ", "value 1 \"1\": must be >= 2"},
 };
 
 START_TEST(test_bad_sweep) {
@@ -471,6 +536,7 @@ static Suite *sweep_suite(void) {
   tcase_add_test(c, test_ids);
   tcase_add_loop_test(c, test_bad_sweep, 0, (int)(sizeof bad_cases / sizeof bad_cases[0]));
   tcase_add_test(c, test_too_many_runs);
+  tcase_add_test(c, test_ranges);
   tcase_add_test(c, test_rtol_warnings);
   suite_add_tcase(s, c);
   TCase *e = tcase_create("equivalent");

@@ -120,6 +120,16 @@ for mode in dry real; do
   result "rtol-warning-$mode" "$why"
 done
 
+# Ranges start:stop:step mix with plain items; --dry-run lists the expanded runs.
+printf '[run]\nt_end = 60\n[sweep]\nfiber.z0 = 1, 5:20:5, 40\nfiber.N = 8:12:4\n' >range.ini
+why=""
+solo range.ini --dry-run >range.out 2>range.err || why=" exit $?;"
+got=$(grep -E '^ +[0-9]+  [0-9a-f]{16} ' range.out | awk '{printf "%s/%s ", $4, $5}')
+want="1/8 1/12 5/8 5/12 10/8 10/12 15/8 15/12 20/8 20/12 40/8 40/12 "
+[ "$got" = "$want" ] || why="$why runs $got, want $want;"
+[ -s range.err ] && why="$why stderr: $(head -c 200 range.err)"
+result dry-run-ranges "$why"
+
 # ---- 1, 2, 3 ranks give the same file -------------------------------------------
 for np in 1 2 3; do
   mpi "$np" "$DATA" -o "np$np.h5" -q >"np$np.out" 2>"np$np.err"
@@ -321,6 +331,11 @@ bad run-outside '[sweep]\nfiber.z0 = 10, 0.2\n' 'sweep.ini:2:|fiber.z0 = 0.2|out
 bad base-outside '[fiber]\nz0 = 0.3\n[sweep]\nfiber.N = 10, 20\n' 'sweep.ini:2:|fiber.z0 = 0.3|outside|run 1 of 2'
 bad rung-refuses '[sweep]\nmodel.rung = rpy, rpy-wall1\n' 'sweep.ini:2:|model.rung = rpy-wall1|run 2 of 2'
 bad syntax '[sweep]\nfiber.z0\n' 'sweep.ini:2:|syntax error'
+bad range-step-0 '[sweep]\nfiber.z0 = 5, 10:20:0\n' 'sweep.ini:2:|fiber.z0|value 2 "10:20:0"|step 0'
+bad range-wrong-sign '[sweep]\nfiber.z0 = 20:5:5\n' 'sweep.ini:2:|fiber.z0|"20:5:5"|goes away from stop'
+bad range-not-numbers '[sweep]\nfiber.z0 = 5:ten:5\n' 'sweep.ini:2:|fiber.z0|"5:ten:5"|must be numbers'
+bad range-fractional-int '[sweep]\nfiber.N = 8:12:0.5\n' 'sweep.ini:2:|fiber.N|"8:12:0.5"|fractional range for an integer key'
+bad range-too-long '[sweep]\nfiber.z0 = 1:49:1e-4\n' 'sweep.ini:2:|fiber.z0|"1:49:1e-4"|more than 100000 values'
 
 # Bad use.
 why=""
