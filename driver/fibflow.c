@@ -4,7 +4,7 @@
  *   fibflow --continue OUT.h5 [--set run.t_end=T]... -o NEW.h5
  *   fibflow --replay OUT.h5 [--run ID] [--set section.key=value]... -o NEW.h5
  *   fibflow mobility [SCENE.ini] [--set section.key=value]...
- *   fibflow --help | --version
+ *   fibflow --help | --version (-h, -V)
  *
  * A thin layer over the library (style.md): read and validate the scene
  * (fib_ini), create the output, run, report.  Exit status: 0 when the run
@@ -112,7 +112,7 @@ static int parse_args(int argc, char **argv, options *o) {
         continue;
       } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
         o->help = 1;
-      } else if (strcmp(a, "--version") == 0) {
+      } else if (strcmp(a, "-V") == 0 || strcmp(a, "--version") == 0) {
         o->version = 1;
       } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
         o->quiet = 1;
@@ -178,7 +178,7 @@ static void print_help(void) {
         "      --run ID             with --replay of a fibflow-sweep file: the run /runs/ID\n"
         "  -q, --quiet              no progress line, no summary\n"
         "  -h, --help               this text\n"
-        "      --version            version and git revision\n"
+        "  -V, --version            version and git revision\n"
         "  mobility                 print the dense mobility M and the ambient velocities\n"
         "                           U_amb of the initial configuration (U = M F + U_amb)\n"
         "                           as text: '#' header lines, \"bead i x y z\" lines, a\n"
@@ -286,6 +286,11 @@ done:
 
 /* ---- the run ------------------------------------------------------------- */
 
+/* Seconds between progress lines when stderr is not a terminal (a batch log):
+ * FIBFLOW_PROGRESS_S, else this. */
+#define LOG_PROGRESS_S 60.0
+static double log_progress_s = LOG_PROGRESS_S;
+
 typedef struct driver {
   fib_h5 *w;
   int quiet, tty;
@@ -311,25 +316,67 @@ static void format_duration(double s, char *buf, size_t len) {
   else snprintf(buf, len, "%dh%02dm", (int)(s / 3600), (int)(s / 60) % 60);
 }
 
-/* Progress after the first 2 s: rewritten in place at most twice a second on
- * a terminal, else one line every 10 s (a log file stays readable). */
-static void on_progress(void *ctx, double t, double t_end, unsigned long steps, size_t flips) {
+/* FLIPS_LISTED fibers' counts are listed one by one ("3,2,4"); beyond, the
+ * line gives the range ("2..5 of 12 fibers") so that it stays one short line. */
+#define FLIPS_LISTED 8
+static void format_flips(const size_t *flips, size_t n, char *buf, size_t len) {
+  size_t used = 0;
+  buf[0] = '\0';
+  if (n > FLIPS_LISTED) {
+    size_t lo = flips[0], hi = flips[0];
+    for (size_t f = 1; f < n; f++) {
+      if (flips[f] < lo) lo = flips[f];
+      if (flips[f] > hi) hi = flips[f];
+    }
+    snprintf(buf, len, "%zu..%zu of %zu fibers", lo, hi, n);
+    return;
+  }
+  for (size_t f = 0; f < n && used < len; f++) {
+    int k = snprintf(buf + used, len - used, "%s%zu", f ? "," : "", flips[f]);
+    if (k < 0) return;
+    used += (size_t)k;
+  }
+}
+
+/* Progress: on a terminal after the first 2 s, rewritten in place at most
+ * twice a second; in a log (stderr not a terminal) one plain line every
+ * log_progress_s of wall time, so a batch job shows it is alive without
+ * filling its log.  Lines come at output frames only (the run calls back
+ * there), so a long run.dt_out spaces them further. */
+static void on_progress(void *ctx, double t, double t_end, unsigned long steps, const size_t *flips,
+                        size_t n_fibers) {
   driver *d = ctx;
   if (d->quiet) return;
   double now = now_s(), el = now - d->t_start;
-  if (el < 2 || now - d->t_last_print < (d->tty ? 0.5 : 10)) return;
+  if (d->tty ? el < 2 || now - d->t_last_print < 0.5 : now - d->t_last_print < log_progress_s) return;
   d->t_last_print = now;
-  char eta[32];
+  char eta[32], fl[64], elapsed[32];
   format_duration(t > 0 ? el * (t_end - t) / t : -1, eta, sizeof eta);
-  char line[160];
-  snprintf(line, sizeof line, "t = %.6g / %.6g  steps %lu  flips %zu  ETA %s", t, t_end, steps,
-           flips, eta);
+  format_flips(flips, n_fibers, fl, sizeof fl);
+  char line[200];
+  snprintf(line, sizeof line, "t = %.6g / %.6g  steps %lu  flips %s  ETA %s", t, t_end, steps, fl, eta);
   if (d->tty) {
     fprintf(stderr, "\r%-72s", line);
     d->printed = 1;
   } else {
-    fprintf(stderr, "fibflow: %s\n", line);
+    format_duration(el, elapsed, sizeof elapsed);
+    fprintf(stderr, "fibflow: %s  elapsed %s\n", line, elapsed);
   }
+}
+
+/* FIBFLOW_PROGRESS_S: seconds >= 0 (0: a line at every output frame). */
+static int read_progress_env(void) {
+  const char *v = getenv("FIBFLOW_PROGRESS_S");
+  if (!v) return 0;
+  char *end;
+  errno = 0;
+  double x = strtod(v, &end);
+  while (end != v && (*end == ' ' || *end == '\t')) end++;
+  if (end == v || *end || errno || !(x >= 0) || x > 1e9)
+    return driver_say(EXIT_BAD_INPUT, "fibflow: FIBFLOW_PROGRESS_S = \"%s\": not a number of seconds in "
+                      "[0, 1e9] (the interval of progress lines when stderr is not a terminal)", v);
+  log_progress_s = x;
+  return 0;
 }
 
 /* Up to `max` numbers of a list, "a, b, c, ..." */
@@ -412,6 +459,9 @@ static int run_scene(const options *o, fib_ini *ini, const char *command_line, c
     fib_ini_report(ini, "output.file", st, why, msg, sizeof msg);
     return driver_say(st == FIB_ENOMEM ? EXIT_INTERNAL : EXIT_BAD_INPUT, "%s", msg);
   }
+  /* Only now, with nothing left to refuse, so that bad input stays one line;
+   * and even with --quiet, which silences progress, not advice. */
+  if (driver_rtol_warning(ini, msg, sizeof msg)) driver_say(0, "%s", msg);
   driver d = {w, o->quiet, isatty(STDERR_FILENO), now_s(), 0, 0, 0, 0, 0};
   d.t_last_print = d.t_start;
   /* A continued run's file holds the whole run: the stored frames first. */
@@ -715,6 +765,10 @@ int main(int argc, char **argv) {
     else printf("fibflow %s (library %s, git %s)\n", FIB_VERSION, fib_version(), fib_git_revision());
     free(o.sets);
     return fflush(stdout) ? EXIT_INTERNAL : 0;
+  }
+  if ((code = read_progress_env())) {
+    free(o.sets);
+    return code;
   }
   if (o.cont || o.replay) {
     char *cl = driver_command_line(argc, argv);

@@ -11,6 +11,10 @@
  *   [sweep.zip]          keys whose lists vary together (equal lengths)
  *   keys = fiber.A, fiber.k
  *
+ * An item start:stop:step of a numeric key is a range, expanded in place as
+ * the file is read (doc/sweeps.md "Ranges"): start + i step up to the last
+ * value within 1e-9 |step| of stop, integers for integer keys.
+ *
  * The runs are the Cartesian product of the lists, the zipped keys counting as
  * one factor placed where the first of them stands in [sweep].  Run (row)
  * numbers follow nested loops in file order: the first factor varies slowest.
@@ -54,8 +58,8 @@ void sweep_free(sweep *sw);
 
 /* Register [sweep] and [sweep.zip] with the reader (before reading the file).
  * Their keys are checked as they are read: [sweep] keys must be scene keys
- * (not output.file) with non-empty comma-separated lists whose every item
- * fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
+ * (not output.file) with non-empty comma-separated lists, ranges expanded,
+ * whose every item fib_scene_set accepts and none repeated; [sweep.zip] takes `keys` only, a
  * list of at least two distinct names.  FIB_SUCCESS, FIB_EINVAL, FIB_ENOMEM. */
 int sweep_attach(sweep *sw, fib_ini *ini);
 
@@ -80,6 +84,16 @@ int sweep_count(sweep *sw, const char *file, char *msg, size_t len);
 int sweep_build(sweep *sw, const fib_ini *ini, const char *file, size_t r, fib_scene **scene,
                 char id[SWEEP_ID_LEN], char *msg, size_t len);
 
+/* Warnings about values that are valid but ill-advised, one line each through
+ * say(ctx, line): run.rtol above DRIVER_RTOL_ADVISED (driver_util.h), once per
+ * distinct value -- at the [sweep] line and item when run.rtol is swept
+ * ("FILE:LINE: sweep.run.rtol = LIST: value I \"ITEM\": warning: ..."), else
+ * where the base scene gave it (driver_rtol_warning).  Works after
+ * sweep_count (it reads the lists, not the runs).  Returns the number of
+ * warnings. */
+size_t sweep_warnings(const sweep *sw, const fib_ini *ini, void (*say)(void *ctx, const char *line),
+                      void *ctx);
+
 /* Number of runs (after sweep_expand or sweep_count). */
 size_t sweep_runs(const sweep *sw);
 
@@ -88,7 +102,8 @@ size_t sweep_keys(const sweep *sw);
 const char *sweep_key(const sweep *sw, size_t k);
 int sweep_key_zipped(const sweep *sw, size_t k);
 
-/* The text of key k's value in run `run`, as given in the file. */
+/* The text of key k's value in run `run`: as given in the file, or the value's
+ * text expanded from a range (owned by the sweep). */
 const char *sweep_item(const sweep *sw, size_t run, size_t k);
 
 /* The validated scene of run `run` (owned by the sweep). */

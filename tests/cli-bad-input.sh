@@ -130,6 +130,12 @@ bad mobility-with-o '' 'not an option here' mobility -o x.h5
 export FIBFLOW_ISA=sse9
 bad isa-unknown '' 'FIBFLOW_ISA|"sse9"|scalar, avx2, avx512'
 unset FIBFLOW_ISA
+# FIBFLOW_PROGRESS_S sets the interval of progress lines in a log.
+export FIBFLOW_PROGRESS_S=soon
+bad progress-s-word '' 'FIBFLOW_PROGRESS_S|"soon"|seconds'
+export FIBFLOW_PROGRESS_S=-1
+bad progress-s-negative '' 'FIBFLOW_PROGRESS_S|"-1"|seconds'
+unset FIBFLOW_PROGRESS_S
 
 # ---- what must work ------------------------------------------------------------
 why=""
@@ -145,6 +151,13 @@ why=""
 grep -q '^fibflow [0-9]' "$tmp/out" || why="$why no version: $(cat "$tmp/out");"
 result version "$why"
 
+# -V is --version, as for fibflow-sweep (issue 15).
+why=""
+"$FIBFLOW" -V >"$tmp/out" 2>"$tmp/err" || why=" -V failed: $(head -c 200 "$tmp/err");"
+grep -q '^fibflow [0-9]' "$tmp/out" || why="$why no version: $(cat "$tmp/out");"
+[ -s "$tmp/err" ] && why="$why stderr not empty;"
+result version-V "$why"
+
 mkdir good && cd good || exit 1
 why=""
 "$FIBFLOW" --set run.t_end=50 --set run.dt_out=10 -o ok.h5 --quiet >"$tmp/out" 2>"$tmp/err"
@@ -154,6 +167,59 @@ rc=$?
 [ -e ok.h5.part ] && why="$why ok.h5.part left;"
 [ -s "$tmp/err" ] && why="$why --quiet printed: $(head -c 200 "$tmp/err");"
 result good-run "$why"
+
+# Progress in a log (issue 15): with stderr a file, plain lines ending in a
+# newline (no carriage return) every FIBFLOW_PROGRESS_S seconds (0: at every
+# output frame), each fiber's flips in fiber order; --quiet silences them.
+why=""
+FIBFLOW_PROGRESS_S=0 "$FIBFLOW" --set fiber.N=10 --set fiber.2.z0=30 --set run.dt_out=50 \
+  -o prog.h5 >"$tmp/out" 2>"$tmp/err"
+rc=$?
+[ "$rc" -eq 0 ] || why=" exit $rc: $(head -c 300 "$tmp/err");"
+np=$(grep -c '^fibflow: t = [0-9.e+]* / 20000  steps [0-9]*  flips [0-9]*,[0-9]*  ETA .*  elapsed ' "$tmp/err")
+[ "$np" -ge 10 ] || why="$why $np progress lines, want >= 10: $(head -c 300 "$tmp/err");"
+tr -d '\n' <"$tmp/err" | grep -q "$(printf '\r')" && why="$why a carriage return in the log;"
+# The last line before the summary: fiber 1 (z0 = 15) has flipped more often than fiber 2 (z0 = 30).
+last=$(grep '^fibflow: t = ' "$tmp/err" | tail -1)
+echo "$last" | grep -qE ' flips [5-9],3 ' || why="$why last progress line $last, want flips 5..9,3;"
+result progress-log "$why"
+why=""
+FIBFLOW_PROGRESS_S=0 "$FIBFLOW" --set run.t_end=200 --set run.dt_out=10 -q -o progq.h5 >"$tmp/out" 2>"$tmp/err"
+[ -s "$tmp/err" ] && why=" --quiet printed: $(head -c 200 "$tmp/err");"
+result progress-log-quiet "$why"
+# The default interval is a minute: a short run writes no progress line.
+why=""
+"$FIBFLOW" --set run.t_end=200 --set run.dt_out=10 -o progd.h5 >"$tmp/out" 2>"$tmp/err"
+grep -q '^fibflow: t = ' "$tmp/err" && why=" a progress line within a minute: $(head -c 200 "$tmp/err");"
+result progress-log-default "$why"
+
+# run.rtol above 1e-3 (README: flips not resolved) is a warning where it was
+# given, not an error: the run goes on; --quiet keeps it; none at 1e-3.
+rtol_case() { # NAME NEEDLE|"" ARGS...: exit 0, a file, and the warning line or none
+  name=$1 needle=$2
+  shift 2
+  why=""
+  rm -f rtol.h5
+  "$FIBFLOW" "$@" -q -o rtol.h5 >"$tmp/out" 2>"$tmp/err"
+  rc=$?
+  [ "$rc" -eq 0 ] || why=" exit $rc;"
+  [ -f rtol.h5 ] || why="$why no rtol.h5;"
+  nw=$(grep -c 'warning' "$tmp/err")
+  if [ -n "$needle" ]; then
+    [ "$nw" -eq 1 ] && [ "$(wc -l <"$tmp/err")" -eq 1 ] || why="$why $nw warnings, want one line;"
+    grep -qF -- "$needle" "$tmp/err" || why="$why no \"$needle\";"
+    grep -q 'above 1e-3.*README' "$tmp/err" || why="$why no advice;"
+  else
+    [ -s "$tmp/err" ] && why="$why printed;"
+  fi
+  [ -n "$why" ] && why="$why stderr: $(head -c 300 "$tmp/err")"
+  result "$name" "$why"
+}
+printf '[run]\nt_end = 200\nrtol = 0.1\n' >rtol.ini
+rtol_case rtol-warn-file 'rtol.ini:3: run.rtol = 0.1: warning: ' rtol.ini
+rtol_case rtol-warn-set '--set run.rtol=1e-1: warning: ' --set run.t_end=200 --set run.rtol=1e-1
+rtol_case rtol-no-warn-1e-3 '' --set run.t_end=200 --set run.rtol=1e-3
+rtol_case rtol-no-warn-default '' --set run.t_end=200
 
 # An existing output file survives every failure: parse, validation, option.
 echo keep >keep.h5
