@@ -8,8 +8,9 @@
 The reader API is fibflow.h5 (runs, observables, flips; fibers are 1-based),
 fibflow.sweep (a sweep's /summary as a table with swept values and units) and
 fibflow.cli (``python3 -m fibflow summary|describe FILE``).  Importing this
-package needs h5py and numpy only and never loads the C library, so a binding
-of libfibflow can be added as its own submodule.
+package needs h5py and numpy only and never loads the C library; the binding
+of libfibflow.so (scenes, mobility matrices, velocities, runs) is the
+submodule fibflow.lib, loaded only when imported.
 """
 
 from .h5 import (NORMAL_ENDS, OBSERVABLES, UNIT_ATTR, attrs, check_fiber, decode,  # noqa: F401
