@@ -10,7 +10,7 @@
  *   status_detail) is tagged UTF-8, words ASCII.  A text longer than
  *   TEXT_ATTR_MAX would overflow the 64 KiB object-header message limit of the
  *   default file format, so it is written as a scalar string dataset of the
- *   same name instead (scripts/fibflow_h5.py reads both).
+ *   same name instead (python/fibflow/h5.py reads both).
  * - File types are explicit little-endian (I32LE, I64LE, F64LE): files are
  *   the same on every platform.
  * - Time series are extendible (H5S_UNLIMITED first dimension), chunked along

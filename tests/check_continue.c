@@ -168,29 +168,50 @@ END_TEST
 
 /* msbdf (the default stepper) on the seed's fiber (rung rpy, rtol 1e-8)
  * stopped at a flip (max_flips 1, then 3), in an aligned phase (t_end 700)
- * and while the second flip builds up (t_end 2500), each resumed to 3 flips:
- * flips and shapes within twice the rtol vs rtol/10 difference of the
- * uninterrupted run.  (The resumed msbdf restarts at order 1, a different
- * step sequence, so this is the measured state of things rather than a
- * bound: at rtol 1e-7 and 1e-9 the stop at 2500 exceeds it for the third
- * flip by up to 1.4x, and a 12-bead fiber at rtol 1e-7 by 12x, where the
- * rtol and rtol/10 runs happen to agree far better than either with rtol
- * 1e-10; README "Continuing and replaying runs".) */
+ * and while the second flip builds up (t_end 2500), each resumed to 3 flips.
+ * The resumed msbdf restarts at order 1, a different step sequence, so its
+ * trajectory is an ordinary rtol 1e-8 run, not a copy of the uninterrupted
+ * one.  Oracle: a reference run at rtol 1e-11; the resumed run's flip times
+ * and shapes must be no farther from it than twice the farthest of three
+ * uninterrupted runs at rtol 5e-9, 1e-8 and 2e-8 (the error scale of that
+ * tolerance: one run's rtol against rtol/10 difference alone can be far
+ * below its error, README "Continuing and replaying runs"). */
 START_TEST(test_msbdf_within_tolerance) {
   const char *const seed[] = {"model.rung=rpy", "run.rtol=1e-8", NULL};
-  const char *const f3[] = {"run.max_flips=3", NULL}, *const f3b[] = {"run.max_flips=3", "run.rtol=1e-9", NULL};
+  const char *const f3[] = {"run.max_flips=3", NULL};
+  const char *const fam[3][3] = {{"run.max_flips=3", "run.rtol=5e-9", NULL},
+                                 {"run.max_flips=3", "run.rtol=2e-8", NULL},
+                                 {"run.max_flips=3", "run.rtol=1e-11", NULL}};
   const char *const stop[3][2] = {{"run.max_flips=1", NULL}, {"run.t_end=700", NULL}, {"run.t_end=2500", NULL}};
-  fib_scene *sa = scene2(seed, f3), *sb = scene2(seed, f3b);
-  tape A = {0}, Bt = {0};
-  fib_run *ra = run_scene(sa, NULL, &A), *rb = run_scene(sb, NULL, &Bt);
-  const fib_run_summary *ma = fib_run_get_summary(ra), *mb = fib_run_get_summary(rb);
+  fib_scene *sa = scene2(seed, f3);
+  tape A = {0}, Ref = {0};
+  fib_run *ra = run_scene(sa, NULL, &A);
+  fib_scene *sref = scene2(seed, fam[2]);
+  fib_run *rref = run_scene(sref, NULL, &Ref);
+  const fib_run_summary *ma = fib_run_get_summary(ra), *mref = fib_run_get_summary(rref);
   ck_assert_int_eq(ma->end, FIB_END_MAX_FLIPS);
   ck_assert_uint_eq(ma->fiber[0].n_flips, 3);
-  ck_assert_uint_eq(mb->fiber[0].n_flips, 3);
+  ck_assert_uint_eq(mref->fiber[0].n_flips, 3);
+  /* the error scale: the farthest of the three uninterrupted runs */
+  double scale[3], dscale;
   size_t nab;
-  double dab = tape_shape_diff(&A, &Bt, &nab);
+  for (size_t k = 0; k < 3; k++) scale[k] = fabs(ma->fiber[0].flips[k] - mref->fiber[0].flips[k]);
+  dscale = tape_shape_diff(&A, &Ref, &nab);
   ck_assert_uint_gt(nab, 100);
-  ck_assert(dab > 0.0); /* the oracle's own spread is measurable */
+  for (int f = 0; f < 2; f++) {
+    fib_scene *sf = scene2(seed, fam[f]);
+    tape T = {0};
+    fib_run *rf = run_scene(sf, NULL, &T);
+    const fib_run_summary *mf = fib_run_get_summary(rf);
+    ck_assert_uint_eq(mf->fiber[0].n_flips, 3);
+    for (size_t k = 0; k < 3; k++) scale[k] = fmax(scale[k], fabs(mf->fiber[0].flips[k] - mref->fiber[0].flips[k]));
+    size_t nf;
+    dscale = fmax(dscale, tape_shape_diff(&T, &Ref, &nf));
+    fib_run_free(rf);
+    fib_scene_free(sf);
+    tape_free(&T);
+  }
+  ck_assert(scale[2] > 0.0 && dscale > 0.0); /* the oracle's own spread is measurable */
   for (int c = 0; c < 3; c++) {
     const char *const st1[] = {stop[c][0], NULL};
     fib_scene *s1 = scene2(seed, st1);
@@ -203,10 +224,10 @@ START_TEST(test_msbdf_within_tolerance) {
     ck_assert_int_eq(m2->end, FIB_END_MAX_FLIPS);
     ck_assert_uint_eq(m2->fiber[0].n_flips, 3); /* the flip at the stop is not counted twice */
     for (size_t k = 0; k < 3; k++) {
-      double dk = fabs(m2->fiber[0].flips[k] - ma->fiber[0].flips[k]);
-      double ok = 2.0 * fabs(mb->fiber[0].flips[k] - ma->fiber[0].flips[k]);
-      ck_assert_msg(dk <= ok, "stop %d, flip %zu: continued - uninterrupted = %.3g > 2 |rtol - rtol/10| = %.3g", c,
-                    k + 1, dk, ok);
+      double dk = fabs(m2->fiber[0].flips[k] - mref->fiber[0].flips[k]);
+      ck_assert_msg(dk <= 2.0 * scale[k],
+                    "stop %d, flip %zu: |continued - reference| = %.3g > 2 x %.3g (uninterrupted runs)", c, k + 1,
+                    dk, scale[k]);
     }
     /* The stopped run's frames followed by the new ones. */
     tape w = {0};
@@ -219,14 +240,13 @@ START_TEST(test_msbdf_within_tolerance) {
       on_frame(&w, &fr);
     }
     size_t n;
-    double d = tape_shape_diff(&w, &A, &n);
+    double d = tape_shape_diff(&w, &Ref, &n);
     ck_assert_uint_ge(n, nab - 1);
-    ck_assert_msg(d <= 2.0 * dab, "stop %d: shapes differ by %.3g > 2 x %.3g", c, d, dab);
-    fprintf(stderr, "check_continue: msbdf stop %d: flips %+.3g %+.3g %+.3g (rtol/10: %+.3g %+.3g %+.3g); "
-            "shape %.3g (rtol/10: %.3g)\n", c, m2->fiber[0].flips[0] - ma->fiber[0].flips[0],
-            m2->fiber[0].flips[1] - ma->fiber[0].flips[1], m2->fiber[0].flips[2] - ma->fiber[0].flips[2],
-            mb->fiber[0].flips[0] - ma->fiber[0].flips[0], mb->fiber[0].flips[1] - ma->fiber[0].flips[1],
-            mb->fiber[0].flips[2] - ma->fiber[0].flips[2], d, dab);
+    ck_assert_msg(d <= 2.0 * dscale, "stop %d: shapes differ from the reference by %.3g > 2 x %.3g", c, d, dscale);
+    fprintf(stderr, "check_continue: msbdf stop %d: |flip - reference| %.3g %.3g %.3g (uninterrupted up to %.3g %.3g "
+            "%.3g); shape %.3g (up to %.3g)\n", c, fabs(m2->fiber[0].flips[0] - mref->fiber[0].flips[0]),
+            fabs(m2->fiber[0].flips[1] - mref->fiber[0].flips[1]), fabs(m2->fiber[0].flips[2] - mref->fiber[0].flips[2]),
+            scale[0], scale[1], scale[2], d, dscale);
     fib_run_free(r1);
     fib_run_free(r2);
     fib_scene_free(s1);
@@ -235,11 +255,11 @@ START_TEST(test_msbdf_within_tolerance) {
     tape_free(&w);
   }
   fib_run_free(ra);
-  fib_run_free(rb);
+  fib_run_free(rref);
   fib_scene_free(sa);
-  fib_scene_free(sb);
+  fib_scene_free(sref);
   tape_free(&A);
-  tape_free(&Bt);
+  tape_free(&Ref);
 }
 END_TEST
 
