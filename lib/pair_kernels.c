@@ -118,25 +118,35 @@ INLINE void mf_rows(const fib_soa *v, double a, double h, const int walls, size_
   const size_t n = v->n;
   const double inva = 1.0 / a;
   (void)h;
+  /* The diagonal blocks, mu0 I plus the wall self terms, in one vector loop
+   * over the rows: inside each row they would be a scalar chain of a square
+   * root and a division, a fifth of the time at 100 beads. */
+#pragma omp simd
   for (size_t i = i0; i < i1; i++) {
-    const double xi = x[i], yi = y[i], zi = z[i], fix = fx[i], fiy = fy[i], fiz = fz[i];
-    const double zmi = walls == 2 ? zm[i] : 0.0;
-    /* the diagonal: mu0 I plus the wall self terms */
+    const double fix = fx[i], fiy = fy[i], fiz = fz[i];
     double uix = fix, uiy = fiy, uiz = fiz;
     if (walls >= 1) {
       double sx = 0.0, sy = 0.0, sz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
-      wall_pair(0.0, 0.0, 2.0 * zi, zi, a, fix, fiy, fiz, 0.0, 0.0, 0.0, &sx, &sy, &sz, &tx, &ty, &tz);
+      wall_pair(0.0, 0.0, 2.0 * z[i], z[i], a, fix, fiy, fiz, 0.0, 0.0, 0.0, &sx, &sy, &sz, &tx, &ty, &tz);
       uix += sx;
       uiy += sy;
       uiz += sz;
       if (walls == 2) {
         sx = sy = sz = 0.0;
-        wall_pair(0.0, 0.0, 2.0 * zmi, zmi, a, fix, fiy, -fiz, 0.0, 0.0, 0.0, &sx, &sy, &sz, &tx, &ty, &tz);
+        wall_pair(0.0, 0.0, 2.0 * zm[i], zm[i], a, fix, fiy, -fiz, 0.0, 0.0, 0.0, &sx, &sy, &sz, &tx, &ty, &tz);
         uix += sx;
         uiy += sy;
         uiz -= sz;
       }
     }
+    ux[i] += uix;
+    uy[i] += uiy;
+    uz[i] += uiz;
+  }
+  for (size_t i = i0; i < i1; i++) {
+    const double xi = x[i], yi = y[i], zi = z[i], fix = fx[i], fiy = fy[i], fiz = fz[i];
+    const double zmi = walls == 2 ? zm[i] : 0.0;
+    double uix = 0.0, uiy = 0.0, uiz = 0.0;
     const size_t jend = ROW_END(i, n);
 SIMD_REDUCE
     for (size_t j = i + 1; j < jend; j++) {
@@ -229,20 +239,28 @@ INLINE void st_rows(const fib_soa *v, const double *exz, double a, double h, con
   const size_t n = v->n;
   const double inva = 1.0 / a;
   (void)h;
-  for (size_t i = i0; i < i1; i++) {
-    const double xi = x[i], yi = y[i], zi = z[i], ei = exz[i];
-    const double zmi = walls == 2 ? zm[i] : 0.0;
-    double uix = 0.0, uiy = 0.0, uiz = 0.0;
-    if (walls >= 1) {
-      wall_xz_self(zi, a, a * ei, &uix, &uiy, &uiz);
+  /* the image of a bead's own stresslet (the near-wall lag), as in mf_rows */
+  if (walls >= 1) {
+#pragma omp simd
+    for (size_t i = i0; i < i1; i++) {
+      double uix = 0.0, uiy = 0.0, uiz = 0.0;
+      wall_xz_self(z[i], a, a * exz[i], &uix, &uiy, &uiz);
       if (walls == 2) {
         double t0 = 0.0, t1 = 0.0, t2 = 0.0;
-        wall_xz_self(zmi, a, -a * ei, &t0, &t1, &t2);
+        wall_xz_self(zm[i], a, -a * exz[i], &t0, &t1, &t2);
         uix += t0;
         uiy += t1;
         uiz -= t2;
       }
+      ux[i] += uix;
+      uy[i] += uiy;
+      uz[i] += uiz;
     }
+  }
+  for (size_t i = i0; i < i1; i++) {
+    const double xi = x[i], yi = y[i], zi = z[i], ei = exz[i];
+    const double zmi = walls == 2 ? zm[i] : 0.0;
+    double uix = 0.0, uiy = 0.0, uiz = 0.0;
     const size_t jend = ROW_END(i, n);
 SIMD_REDUCE
     for (size_t j = i + 1; j < jend; j++) {
