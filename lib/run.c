@@ -18,6 +18,11 @@ extern void openblas_set_num_threads(int n);
 /* Beads up to which a superposed-wall run checks its mobility's definiteness
  * (a dense 3B x 3B copy: 26 MB at 600). */
 #define PD_CHECK_MAX_BEADS 600
+/* Accepted steps at least between two definiteness checks: a check (assembly +
+ * Cholesky, 21 us at 20 beads) once per output interval alone cost 10 % of the
+ * default scene's CPU time (592 checks); the step-size control bounds how far
+ * the beads move in 64 steps (1/10 of a tumble in the default scene). */
+#define PD_CHECK_STEPS 64
 
 /* Running least-squares sums for the lag_rate slope (no storage of samples). */
 typedef struct lsq { double n, sx, sy, sxx, sxy, x0; } lsq;
@@ -35,6 +40,7 @@ struct fib_run {
   double *Mden, *K, *JJ; /* [9B^2] mobility, force Jacobian, their product (frozen Jacobian) */
   double *Mpd;      /* [9B^2] the definiteness check's copy of M (superposed walls only), or NULL */
   double t_pd;      /* time of the next definiteness check */
+  unsigned long steps_pd; /* ... and its first step count */
   fib_fiber *fib;   /* [nf] elastic parameters */
   size_t *first;    /* [nf] first global bead */
   fib_flow flow;
@@ -182,11 +188,12 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
     run->JJ = malloc(d3 * d3 * sizeof *run->JJ);
     if (!run->Mden || !run->K || !run->JJ) goto fail;
   }
-  /* Superposed single-wall images (rpy-wall2) can lose definiteness with many
-   * beads near both walls (doc/accuracy.md "Narrow channels"): check the mobility at
-   * most once per output interval while beads are near both walls
-   * (check_definite), up to PD_CHECK_MAX_BEADS beads (its dense copy). */
+  /* Superposed single-wall images (rpy-wall2) can lose definiteness in many
+   * arrangements (doc/accuracy.md "Narrow channels"): check the mobility at the
+   * first step and then at most once per output interval and PD_CHECK_STEPS
+   * steps (check_definite), up to PD_CHECK_MAX_BEADS beads (its dense copy). */
   run->t_pd = -INFINITY;
+  run->steps_pd = 0;
   if ((T->caps & FIB_MOB_WALL1) && (T->caps & FIB_MOB_WALL2) && run->B <= PD_CHECK_MAX_BEADS) {
     run->Mpd = malloc(9 * run->B * run->B * sizeof *run->Mpd);
     if (!run->Mpd) goto fail;
@@ -542,28 +549,29 @@ static void bead_name(const fib_run *run, size_t b, size_t *f1, size_t *i1) {
 
 /* FIB_END_SOLVER_FAILURE when the dense mobility at lab positions r[3B] is not
  * positive definite (its Cholesky factorisation fails: doc/model.md section 7,
- * "a factorisation failed"), else 0.  Only while beads are within
- * max(h/4, 5 d) of both walls: the loss needs beads near both walls (rows of k
- * beads at height z above each wall lose it, at h = 50, from k = 9 at z = a,
- * 20 at z = 1, 49 at z = 3, never up to k = 60 at z = 5; at h = 10 from k = 2
- * at z = a to 10 at z = 3). */
+ * "a factorisation failed"), else 0.  Wherever the beads are: the loss is not
+ * confined to beads near both walls (a straight fiber of 30 beads on the
+ * midplane of h = 10 loses it, so does a 3 x 3 patch of touching beads at
+ * z = 1 in h = 10: doc/accuracy.md "Narrow channels"), and no cheap geometric
+ * test separates the safe arrangements.  The smallest eigenvalue is worked out
+ * only on failure, once, for the message. */
 static int check_definite(fib_run *run, double t, const double *r, char *det, size_t len) {
-  const fib_scene *s = run->scene;
-  size_t lo = 0, hi = 0, d3 = 3 * run->B;
-  double band = fmax(0.25 * s->h, 5.0);
-  for (size_t b = 0; b < run->B; b++) {
-    lo += r[3 * b + 2] < band;
-    hi += r[3 * b + 2] > s->h - band;
-  }
-  if (!lo || !hi) return 0;
+  size_t d3 = 3 * run->B;
   if (fib_mobility_assemble(run->mob, r, run->Mpd) != FIB_SUCCESS) return 0; /* the RHS reports it */
   lapack_int info = LAPACKE_dpotrf_work(LAPACK_ROW_MAJOR, 'L', (lapack_int)d3, run->Mpd, (lapack_int)d3);
   if (info == 0) return 0;
+  /* dpotrf overwrote the copy; a second assembly is cheap next to the eigensolve. */
+  double lmin = NAN, zdum = 0.0;
+  lapack_int m = 0, isuppz[2];
+  if (fib_mobility_assemble(run->mob, r, run->Mpd) == FIB_SUCCESS &&
+      LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'N', 'I', 'L', (lapack_int)d3, run->Mpd, (lapack_int)d3, 0.0, 0.0, 1, 1, 0.0,
+                     &m, &lmin, &zdum, 1, isuppz) != 0)
+    lmin = NAN;
   snprintf(det, len,
-           "the %s mobility is not positive definite at t = %.9g (%zu beads within %g of z = 0, %zu within "
-           "%g of z = h): superposed wall images fail with many beads near both walls; use rung lub or a "
-           "wider channel",
-           run->mob->type->name, t, lo, band, hi, band);
+           "the %s mobility is not positive definite at t = %.9g (smallest eigenvalue %.3g mu0, %zu beads, "
+           "h = %g): the superposed single-wall images fail with beads near both walls or fibers or "
+           "clusters wide against h; use a wider channel or rung lub",
+           run->mob->type->name, t, 3.0 * lmin /* mu0 = 1/3 */, run->B, run->scene->h);
   return FIB_END_SOLVER_FAILURE;
 }
 
@@ -603,8 +611,9 @@ static int on_step(double t, const double *ys, void *ctx, char *det, size_t len)
         }
       }
   }
-  if (run->Mpd && t >= run->t_pd) {
+  if (run->Mpd && t >= run->t_pd && run->steps >= run->steps_pd) {
     run->t_pd = t + s->dt_out;
+    run->steps_pd = run->steps + PD_CHECK_STEPS;
     return check_definite(run, t, y, det, len);
   }
   return 0;

@@ -152,11 +152,14 @@ START_TEST(test_bead_overlap) {
 END_TEST
 
 /* Superposed wall images (rpy-wall2) lose definiteness with rows of beads at
- * both walls (check_wall_rungs: 10 per wall at h = 50).  Oracle: the smallest
+ * both walls (check_wall_rungs: 10 per wall at h = 50) and with long fibers
+ * far from both (issue 16: 30 beads on the midplane of h = 10, lambda_min =
+ * -0.096 mu0, which the old near-both-walls band never checked and which a
+ * straight fiber keeps by symmetry to t_end).  Oracle: the smallest
  * eigenvalue of the initial dense mobility (LAPACKE_dsyev): two fibers of 12
- * beads along the walls (negative) end at the first check as solver-failure
- * naming the cause; with the second fiber on the centreline (positive) the
- * run goes on to t_end. */
+ * beads along the walls, or the midplane fiber (negative), end at the first
+ * check as solver-failure naming the cause; with the second fiber on the
+ * centreline (positive) the run goes on to t_end. */
 static double initial_min_eig(const fib_scene *s) {
   size_t n = fib_scene_beads(s);
   fib_flow flow = {fib_flow_lookup(s->flow_type), s->vm, s->shear_rate, s->h};
@@ -175,16 +178,24 @@ START_TEST(test_indefinite_mobility) {
                       "run.t_end=5", "run.dt_out=1", NULL};
   const char *kv_ok[] = {"model.rung=rpy-wall2", "fiber.N=12", "fiber.z0=0.51", "fiber.2.z0=25",
                          "run.t_end=5", "run.dt_out=1", NULL};
-  fib_scene *s = fib_test_scene(_i ? kv_ok : kv);
+  const char *kv_mid[] = {"model.rung=rpy-wall2", "channel.h=10", "fiber.N=30", "fiber.z0=5",
+                          "run.t_end=5", "run.dt_out=1", NULL};
+  fib_scene *s = fib_test_scene(_i == 0 ? kv : _i == 1 ? kv_ok : kv_mid);
   double e = initial_min_eig(s);
   fib_run *run;
   rec r = {0};
   const fib_run_summary *sum = execute(&run, s, &r, NULL);
-  if (_i == 0) {
+  if (_i != 1) {
     ck_assert_double_lt(e, 0.0);
     ck_assert_str_eq(fib_end_word(sum->end), "solver-failure");
     ck_assert_ptr_nonnull(strstr(sum->detail, "not positive definite"));
+    ck_assert_ptr_nonnull(strstr(sum->detail, "superposed single-wall images"));
     ck_assert_double_lt(sum->t_final, 1.0);
+    /* the detail's eigenvalue is the oracle's, in mu0 = 1/3 */
+    const char *ev = strstr(sum->detail, "smallest eigenvalue ");
+    ck_assert_ptr_nonnull(ev);
+    double ed = strtod(ev + strlen("smallest eigenvalue "), NULL);
+    ck_assert_double_lt(fabs(ed - 3.0 * e), 0.01 * fabs(3.0 * e) + 1e-3);
   } else {
     ck_assert_double_gt(e, 0.0);
     ck_assert_str_eq(fib_end_word(sum->end), "t-end");
@@ -309,7 +320,7 @@ static Suite *run_suite(void) {
   tcase_add_test(tc, test_wall_contact);
   tcase_add_test(tc, test_budget_statuses);
   tcase_add_test(tc, test_bead_overlap);
-  tcase_add_loop_test(tc, test_indefinite_mobility, 0, 2);
+  tcase_add_loop_test(tc, test_indefinite_mobility, 0, 3);
   tcase_add_test(tc, test_planar_dimension);
   tcase_add_test(tc, test_wall_repulsion_force);
   tcase_add_test(tc, test_frozen_jacobian_free_rung);
