@@ -4,7 +4,8 @@
 
 Oracles:
   - issue 16's table of one-bead self mobilities (h = 3, 6, 10 d; z = a, 2a, H/4, H/2), 1e-6,
-    recomputed by the generator (so a broken generator fails here);
+    recomputed by the generator (so a broken generator fails here), and its stresslet lags of a
+    free bead in shear (-0.042834 at h = 3 d, z = 2a; -0.037296; -0.010401; 0 on the midplane);
   - doc/hydrodynamics.md 3.3 (exact two-wall RPY, h = 50 d) at z = 0.55 and 5 d, 1e-7;
   - the fixtures: the grid h = 2.5, 3, 5, 6, 10, 50 is complete, four entries re-evaluated
     (1e-12 of mu0), the mirror symmetry of the pair at z0 = H - z, and the Hele-Shaw far field
@@ -41,7 +42,14 @@ def main():
         check(max(abs(mp_ - p), abs(mq - q)) < 1e-7,
               "h = 50 z = %g: %.8f %.8f, doc/hydrodynamics.md 3.3 %.7f %.7f" % (z, mp_, mq, p, q))
 
-    selfs, pairs = S.read_fixtures()
+    for H, z, want in S.LAG:
+        got = S.stresslet_lag(H, z)
+        check(abs(got - want) < 1e-6, "stresslet lag h = %g z = %g: %.7f, issue 16's %.6f" % (H, z, got, want))
+
+    selfs, pairs, lags = S.read_fixtures()
+    check(len(lags) == len(selfs), "fixtures hold a lag per self entry")
+    H, z, v = lags[len(lags) // 2]
+    check(abs(S.stresslet_lag(H, z) - v) < 1e-12, "fixture lag h = %g z = %g re-evaluated" % (H, z))
     grid = {(H, z) for H, z, _, _ in selfs}
     check(grid == set(S.self_grid()) and {H for H, _ in grid} == {2.5, 3.0, 5.0, 6.0, 10.0, 50.0},
           "fixture self grid (%d entries) is the generator's" % len(selfs))

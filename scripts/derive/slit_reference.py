@@ -56,7 +56,11 @@ Oracles run by --check (each prints its agreement; any failure exits 1):
      M_ab = 3 w_i w_j (2 rho^_a rho^_b - delta_ab)/(2 pi eta H^3 rho^2), w = z(H - z) - a^2/3,
      1e-6 relative (the slit's evanescent modes decay like e^{-pi rho/H});
   6. reciprocity M_ij = M_ji^T and the mirror z -> H - z (P M P, P = diag(1, 1, -1)), 1e-12;
-  7. a convergence estimate (nodes doubled, K_MAX 1.5 times) on the self terms, 1e-11.
+  7. a convergence estimate (nodes doubled, K_MAX 1.5 times) on the self terms, 1e-11;
+  8. the stresslet coupling: a free force-free bead's lag dU_x/(gdot a) in simple shear, one wall
+     against the closed form of scripts/derive/wall_kernels.py (8.), 1e-12, and the slit against
+     issue 16's -0.042834 (h = 3 d, z = 2a), -0.037296 (5 d, 2.5a), -0.010401 (10 d, 5a), 0 on
+     the midplane (6 d), 1e-6.
 """
 
 import argparse
@@ -86,17 +90,27 @@ OUT = os.path.join(ROOT, "tests", "data", "slit_reference.txt")
 
 # ---- the wall data: the free Stokeslet (Faxen at the source) on a wall --------------------
 
-def wall_data(k, s, ex):
+def wall_data(k, s, ex, src=(FA, 0)):
     """The free field (with the source's Faxen operator) at a wall at offset s = z_wall - z0 from
-    the source, wavenumber k: (T, L, Z, X).  ex is numpy or mpmath (exp, sign)."""
+    the source, wavenumber k: (T, L, Z, X).  ex is numpy or mpmath (exp).  src = (f, n): the
+    source's Faxen coefficient (a^2/6 for a force, a^2/10 for a stresslet) and n = 1 for the
+    derivative in the source height z0 (= -d/ds; the force dipole of a stresslet)."""
+    fs, deriv = src
     d = abs(s)
     E = ex.exp(-k * d)
     sg = 1 if s > 0 else -1
-    T = E / (2 * ETA * k)
-    # (d_s^2 - k^2) of L, Z, X: k e^{-kd}/(2 eta) times 1, -1, sgn s (the transform of lap G)
-    L = (1 - k * d) * E / (4 * ETA * k) + FA * k * E / (2 * ETA)
-    Z = (1 + k * d) * E / (4 * ETA * k) - FA * k * E / (2 * ETA)
-    X = -s * E / (4 * ETA) + FA * k * sg * E / (2 * ETA)
+    if deriv == 0:
+        T = E / (2 * ETA * k)
+        # (d_s^2 - k^2) of L, Z, X: k e^{-kd}/(2 eta) times 1, -1, sgn s (the transform of lap G)
+        L = (1 - k * d) * E / (4 * ETA * k) + fs * k * E / (2 * ETA)
+        Z = (1 + k * d) * E / (4 * ETA * k) - fs * k * E / (2 * ETA)
+        X = -s * E / (4 * ETA) + fs * k * sg * E / (2 * ETA)
+        return T, L, Z, X
+    # d/dz0 = -d/ds of the above
+    T = sg * E / (2 * ETA)
+    L = sg * (2 - k * d) * E / (4 * ETA) + sg * fs * k * k * E / (2 * ETA)
+    Z = sg * k * d * E / (4 * ETA) - sg * fs * k * k * E / (2 * ETA)
+    X = (1 - k * d) * E / (4 * ETA) + fs * k * k * E / (2 * ETA)
     return T, L, Z, X
 
 
@@ -129,19 +143,19 @@ def bc_rows(k, H, ex):
     return [b0[0], b0[1], bH[0], bH[1]]
 
 
-def _poloidal_rhs(k, H, z0, ex):
+def _poloidal_rhs(k, H, z0, ex, src):
     """Right-hand sides (w, w'/k at z = 0, H) cancelling the free field: z force, e force."""
-    Tb, Lb, Zb, Xb = wall_data(k, -z0, ex)
-    Tt, Lt, Zt, Xt = wall_data(k, H - z0, ex)
+    Tb, Lb, Zb, Xb = wall_data(k, -z0, ex, src)
+    Tt, Lt, Zt, Xt = wall_data(k, H - z0, ex, src)
     rz = [-Zb, -Xb, -Zt, -Xt]  # z force: w = -Z, w' = -k X  (u_e = (i/k) w' = -i X)
     re = [-Xb, Lb, -Xt, Lt]    # e force, w = i omega: omega = -X, omega' = k L
     return (Tb, Tt), rz, re
 
 
-def scalars_mp(k, H, z, z0, walls):
+def scalars_mp(k, H, z, z0, walls, src):
     """(T, L, X, Y, Z) of the reflected field at one k, in mpmath (the small-kH panels)."""
     k, H, z, z0 = mp.mpf(k), mp.mpf(H), mp.mpf(z), mp.mpf(z0)
-    (Tb, Tt), rz, re = _poloidal_rhs(k, H, z0, mp)
+    (Tb, Tt), rz, re = _poloidal_rhs(k, H, z0, mp, src)
     B = basis(k, z, H, mp)
     eb, et = mp.exp(-k * z), mp.exp(-k * (H - z))
     if walls == "slit":
@@ -167,9 +181,9 @@ def _one_wall(walls, Tw, rz, re):
     return 0, -Tw[1], [0, 0, rz[2], rz[2] - rz[3]], [0, 0, re[2], re[2] - re[3]]
 
 
-def scalars_np(k, H, z, z0, walls):
+def scalars_np(k, H, z, z0, walls, src):
     """The same for an array k (kH >= KH_MP, float64; the 4 x 4 systems stacked)."""
-    (Tb, Tt), rz, re = _poloidal_rhs(k, H, z0, np)
+    (Tb, Tt), rz, re = _poloidal_rhs(k, H, z0, np, src)
     B = basis(k, z, H, np)
     eb, et = np.exp(-k * z), np.exp(-k * (H - z))
     if walls == "slit":
@@ -194,7 +208,7 @@ def scalars_np(k, H, z, z0, walls):
 
 # ---- quadrature and real space ------------------------------------------------------------
 
-def nodes(H, z, z0, rho_max, walls, nodes_per=NODES, kmax=K_MAX):
+def nodes(H, z, z0, rho_max, walls, nodes_per=NODES, kmax=K_MAX, src=(FA, 0)):
     """Gauss-Legendre panels on [0, kmax/c] and the reflected scalars there (5 x n)."""
     if walls == "bottom":
         c = z + z0
@@ -215,9 +229,9 @@ def nodes(H, z, z0, rho_max, walls, nodes_per=NODES, kmax=K_MAX):
     small = (k * H < KH_MP) & (walls == "slit")  # one wall's closed form has no cancellation
     with mp.workdps(MP_DPS):
         for i in np.nonzero(small)[0]:
-            S[:, i] = scalars_mp(k[i], H, z, z0, walls)
+            S[:, i] = scalars_mp(k[i], H, z, z0, walls, src)
     if np.any(~small):
-        S[:, ~small] = scalars_np(k[~small], H, z, z0, walls)
+        S[:, ~small] = scalars_np(k[~small], H, z, z0, walls, src)
     return k, wk, S
 
 
@@ -271,6 +285,23 @@ def self_mobility(H, z, walls="slit", **kw):
     return M[0, 0] / MU0, M[2, 2] / MU0
 
 
+def stresslet_lag(H, z, walls="slit", **kw):
+    """Delta U_x/(gdot a) of a free force-free bead at height z in a simple shear gdot z x^ (any
+    uniform shear: only its strain E_xz = gdot/2 acts): the reflected flow of its stresslet
+    S = (20/3) pi eta a^3 E (Batchelor 1970's rigid sphere), u_a = -S_bc d/dy_c G_ab (the force
+    dipole; the same sign convention as scripts/derive/wall_kernels.py (b)), with the Faxen
+    operators 1 + (a^2/10) lap at the source and 1 + (a^2/6) lap at the target (Swan & Brady 2007's
+    M^US at RPY level).  At rho = 0 the x row needs
+        -S_xz [d_z0 G_xx + d_yx G_xz] = -S_xz 1/(2 pi) int k dk [d_z0 (T + L)/2 + k X/2]
+    (d_yx of e^{ik.(x - y)} is -i k_x; the angular mean of k^_x^2 is 1/2)."""
+    src = A * A / 10.0
+    k, wk, (T1, L1, _, _, _) = nodes(H, z, z, 0.0, walls, src=(src, 1), **kw)
+    k2, wk2, (_, _, X, _, _) = nodes(H, z, z, 0.0, walls, src=(src, 0), **kw)
+    I = np.sum(wk * k / (2 * math.pi) * (0.5 * (T1 + L1) + 0.5 * k * X))
+    Sxz = (20.0 / 3.0) * math.pi * ETA * A ** 3 * 0.5
+    return -Sxz * I / A
+
+
 # ---- oracles -----------------------------------------------------------------------------
 
 TABLE = {  # issue 16: mu/mu0 (parallel, perpendicular); heights a, 2a, H/4, H/2
@@ -279,6 +310,8 @@ TABLE = {  # issue 16: mu/mu0 (parallel, perpendicular); heights a, 2a, H/4, H/2
     10.0: [(0.498850, 0.249987), (0.728316, 0.495971), (0.870634, 0.775905), (0.900004, 0.855632)],
 }
 
+
+LAG = [(3.0, 1.0, -0.042834), (5.0, 1.25, -0.037296), (10.0, 2.5, -0.010401), (6.0, 3.0, 0.0)]
 
 DOC_H50 = [  # doc/hydrodynamics.md 3.3: z (d), mu_par/mu0, mu_perp/mu0 at h = 50 d
     (0.55, 0.5437301, 0.2753150), (0.60, 0.5784552, 0.3016171), (1.0, 0.7323799, 0.4960937),
@@ -396,6 +429,18 @@ def check(rep, quick=False):
     e_mir = np.abs(Mm - P @ M12 @ P).max() / MU0
     rep(e_rec < 1e-12, "reciprocity M_12 = M_21^T (h = 5): max |diff| %.1e mu0" % e_rec)
     rep(e_mir < 1e-12, "mirror z -> H - z (h = 5): max |diff| %.1e mu0" % e_mir)
+    # 8. the stresslet coupling
+    worst = 0.0
+    for z in (0.6, 1.0, 2.5):
+        x = A / z
+        sb = (z / A) * (-(5 / 16) * x ** 3 + 0.25 * x ** 5 - (5 / 48) * x ** 7)
+        worst = max(worst, abs(stresslet_lag(1e300, z, "bottom") - sb))
+    rep(worst < 1e-12, "stresslet, one wall: lag against wall_kernels.py's closed form "
+        "-(5/16)(a/h)^3 + (1/4)(a/h)^5 - (5/48)(a/h)^7, z = 0.6, 1, 2.5: max |diff| %.1e" % worst)
+    for H, z, want in LAG:
+        got = stresslet_lag(H, z)
+        rep(abs(got - want) < 1e-6, "stresslet lag h = %g z = %g: dU_x/(gdot a) = %.6f (issue 16: %.6f)"
+            % (H, z, got, want))
     # 7. convergence
     if not quick:
         worst = 0.0
@@ -446,12 +491,13 @@ def write_fixtures(path):
         M = block(H, rt, rs) / MU0
         prs.append("pair %g  %.12g %.12g %.12g  %.12g %.12g %.12g  " % ((H,) + tuple(rt) + tuple(rs))
                    + " ".join("%.15e" % v for v in M.ravel()))
+    lags = ["lag %-5g %-6g %.15f" % (H, z, stresslet_lag(H, z)) for H, z in self_grid()]
     head = """\
 # Exact slit (no-slip walls at z = 0 and z = H) translational mobility at RPY level, mu/mu0.
 # Generator: scripts/derive/slit_reference.py --write (numpy, scipy, mpmath); its --check runs the
 # oracles (issue 16's table to 5e-7, doc/hydrodynamics.md 3.3 at h = 50 to 1e-7, one wall = fibflow
 # rpy-wall1 and bottom + top = rpy-wall2 to 2e-16 mu0, Hele-Shaw far field at rho = 6H to 6e-7,
-# reciprocity, the mirror z -> H - z).
+# reciprocity, the mirror z -> H - z, issue 16's stresslet lags to 4e-7).
 # Method: point force between two walls by a 2D Fourier transform in (x, y) (Liron & Mochon,
 # J. Eng. Math. 10, 287, 1976): free Stokeslet plus the reflected field solving the homogeneous
 # Stokes equations in z for each wavenumber k; Faxen operators 1 + (a^2/6) lap at source and target
@@ -465,15 +511,19 @@ def write_fixtures(path):
 # Self lines: H z mu_par/mu0 mu_perp/mu0 (one bead at height z; by symmetry the same at H - z).
 # Pair lines: "pair" H  xt yt zt  xs ys zs  then M/mu0 (3 x 3, row-major: row = target velocity
 #   x, y, z; column = source force x, y, z), free RPY block plus reflection, |r_t - r_s| >= 2a.
+# Lag lines: "lag" H z dU_x/(gdot a): a free force-free bead in simple shear gdot (its stresslet's
+#   reflection, Faxen a^2/10 at the source and a^2/6 at the target; by symmetry minus that at H - z).
 """ % (NODES, K_MAX, MP_DPS, KH_MP)
     with open(path, "w", encoding="utf-8") as fh:
-        fh.write(head + "# columns: H z mu_par mu_perp\n" + "\n".join(rows) + "\n" + "\n".join(prs) + "\n")
-    print("slit_reference.py: wrote %s (%d self, %d pair entries)" % (path, len(rows), len(prs)))
+        fh.write(head + "# columns: H z mu_par mu_perp\n" + "\n".join(rows) + "\n" + "\n".join(prs) + "\n"
+                 + "\n".join(lags) + "\n")
+    print("slit_reference.py: wrote %s (%d self, %d pair, %d lag entries)" % (path, len(rows), len(prs), len(lags)))
 
 
 def read_fixtures(path=OUT):
-    """(self rows [(H, z, par, perp)], pair rows [(H, rt, rs, M/mu0)]) of the fixtures file."""
-    selfs, pairs = [], []
+    """(self rows [(H, z, par, perp)], pair rows [(H, rt, rs, M/mu0)], lag rows [(H, z, lag)])
+    of the fixtures file."""
+    selfs, pairs, lags = [], [], []
     with open(path, encoding="utf-8") as fh:
         for line in fh:
             if line.startswith("#") or not line.strip():
@@ -482,9 +532,11 @@ def read_fixtures(path=OUT):
             if f[0] == "pair":
                 v = list(map(float, f[1:]))
                 pairs.append((v[0], np.array(v[1:4]), np.array(v[4:7]), np.array(v[7:16]).reshape(3, 3)))
+            elif f[0] == "lag":
+                lags.append(tuple(map(float, f[1:])))
             else:
                 selfs.append(tuple(map(float, f)))
-    return selfs, pairs
+    return selfs, pairs, lags
 
 
 def main():
