@@ -67,7 +67,10 @@ PIC_OBJ  := $(LIB_SRC:%.c=$(BUILD)/pic/%.o)
 # (lib/pair_kernels.c; lib/isa.c picks one at run time).  The plain object is
 # the scalar reference: generic x86-64, no FMA contraction (-std=c99).
 ISA_VARIANTS := avx2 avx512
-ISA_FLAGS_avx2   := -mavx2 -mfma -ffp-contract=fast -DFIB_ISA_AVX2
+# AVX2 has 16 vector registers and the wall iterations spill: register-pressure
+# aware scheduling makes them 14-29 % faster (doc/performance.md); AVX-512 (32
+# registers) gains nothing from it.
+ISA_FLAGS_avx2   := -mavx2 -mfma -ffp-contract=fast -fschedule-insns -fsched-pressure -DFIB_ISA_AVX2
 ISA_FLAGS_avx512 := -mavx512f -mavx512dq -mavx512vl -mfma -mprefer-vector-width=512 \
   -ffp-contract=fast -DFIB_ISA_AVX512
 LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/pair_kernels_%.o)
