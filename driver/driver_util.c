@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "driver_util.h"
 #include "fib_ini.h"
 #include "fib_output.h"
@@ -74,4 +75,18 @@ int driver_rtol_warning(const fib_ini *ini, char *msg, size_t len) {
   else
     snprintf(msg, len, "%s %s: %s", src, val, why);
   return 1;
+}
+
+void driver_openblas_quiet_start(char **argv) {
+  if (getenv("FIBFLOW_OPENBLAS_REEXEC")) {
+    unsetenv("FIBFLOW_OPENBLAS_REEXEC");
+    unsetenv("OPENBLAS_NUM_THREADS");
+    return;
+  }
+  if (getenv("OPENBLAS_NUM_THREADS") || !argv || !argv[0]) return;
+  if (setenv("OPENBLAS_NUM_THREADS", "1", 1) || setenv("FIBFLOW_OPENBLAS_REEXEC", "1", 1)) return;
+  execv("/proc/self/exe", argv);
+  /* no exec (no /proc): go on as started */
+  unsetenv("FIBFLOW_OPENBLAS_REEXEC");
+  unsetenv("OPENBLAS_NUM_THREADS");
 }

@@ -42,4 +42,12 @@ const char *driver_rtol_advice(double rtol);
  * untouched).  Not an error: the run goes on. */
 int driver_rtol_warning(const fib_ini *ini, char *msg, size_t len);
 
+/* Called first in main: when OPENBLAS_NUM_THREADS is not set, exec the running
+ * program (/proc/self/exe, the same argv and environment) once more with
+ * OPENBLAS_NUM_THREADS=1 and the marker FIBFLOW_OPENBLAS_REEXEC=1, so that
+ * OpenBLAS starts without worker threads that spin at load time (fibflow.c).
+ * In the second process (marker set) it removes both variables and returns.
+ * Returns as well when the exec fails (the program then runs as it is). */
+void driver_openblas_quiet_start(char **argv);
+
 #endif

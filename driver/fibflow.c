@@ -740,12 +740,18 @@ out:
 }
 
 /* OpenBLAS (which also serves GSL's cblas calls once loaded) starts one thread
- * per core; for the small dense matrices of one fiber the extra threads only
- * spin (measured: 40 % more CPU for the same wall time on the default scene).
- * One thread unless the user asked otherwise. */
+ * per core when it is loaded, before main, and each extra thread spins for
+ * about 2^28 cycles before it sleeps, whatever openblas_set_num_threads says
+ * later: 0.09 s of CPU per process here, 45 % of the default scene's.  So a
+ * fibflow started without OPENBLAS_NUM_THREADS runs itself once more with
+ * OPENBLAS_NUM_THREADS=1 (driver_openblas_quiet_start); the second process
+ * removes the variable again, so the library's thread policy (run.threads,
+ * lib/run.c) still applies and OpenBLAS grows its pool when a large run asks
+ * for threads.  One thread unless the user asked otherwise. */
 extern void openblas_set_num_threads(int n);
 
 int main(int argc, char **argv) {
+  driver_openblas_quiet_start(argv);
   /* GSL's default handler aborts (ecosystem.md 1.6): every status is checked. */
   gsl_set_error_handler_off();
   if (!getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(1);

@@ -193,6 +193,21 @@ why=""
 grep -q '^fibflow: t = ' "$tmp/err" && why=" a progress line within a minute: $(head -c 200 "$tmp/err");"
 result progress-log-default "$why"
 
+# OpenBLAS's load-time worker threads (fibflow.c, driver_openblas_quiet_start):
+# started without OPENBLAS_NUM_THREADS, a 20-bead run (one pair-pass thread)
+# has one thread.  On a one-core machine OpenBLAS starts no workers either
+# way, so this can fail only where it matters.
+why=""
+env -u OPENBLAS_NUM_THREADS -u OMP_NUM_THREADS "$FIBFLOW" -q --set run.t_end=1e6 --set run.max_flips=0 \
+  --set run.max_wall_s=30 -o thr.h5 >"$tmp/out" 2>"$tmp/err" &
+pid=$!
+sleep 1
+thr=$(awk '/^Threads:/ {print $2}' /proc/$pid/status 2>/dev/null)
+kill -INT $pid 2>/dev/null
+wait $pid
+[ "$thr" = 1 ] || why=" $thr threads, want 1;"
+result openblas-one-thread "$why"
+
 # run.rtol above 1e-3 (README: flips not resolved) is a warning where it was
 # given, not an error: the run goes on; --quiet keeps it; none at 1e-3.
 rtol_case() { # NAME NEEDLE|"" ARGS...: exit 0, a file, and the warning line or none
