@@ -1,0 +1,399 @@
+/* slit.c -- the exact slit reflection correction and its table (slit.h).
+ *
+ * Per wavenumber k the reflected field of the slit is computed as in
+ * scripts/derive/slit_reference.py (the same wall data, basis and boundary
+ * rows), but only its difference to the two single-wall reflections is kept:
+ * the single-wall coefficients are the closed forms of that script's
+ * _one_wall, subtracted coefficient by coefficient in long double.  Long double
+ * (64-bit mantissa) instead of the script's mpmath: the first node of the
+ * first panel sits at kh ~ 5e-3, where the 4 x 4 system's condition is ~2e5,
+ * leaving ~1e-14 relative, well inside the 1e-10 mu0 the rung needs. */
+#include <gsl/gsl_math.h>
+#include <gsl/gsl_sf_bessel.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fib_status.h"
+#include "slit.h"
+
+typedef long double ld;
+
+static const ld PI_L = 3.141592653589793238462643383279502884L;
+/* The table's wavenumber grid: range KFAC_TABLE/(h + 2a) (the slowest decay,
+ * e^{-40} 40^4 ~ 1e-11 of the integrand's scale), panels WFAC_TABLE pi/(8h)
+ * wide with NODES_TABLE nodes.  Halving the width, 16 nodes and range 50 move
+ * the table by < 1e-13 mu0 (measured at h = 2.1 ... 50): the interpolation,
+ * not the quadrature, sets the table's error. */
+#ifndef KFAC_TABLE
+#define KFAC_TABLE 40.0
+#endif
+#ifndef WFAC_TABLE
+#define WFAC_TABLE 3.0
+#endif
+#ifndef NODES_TABLE
+#define NODES_TABLE 20
+#endif
+
+/* Gauss-Legendre nodes x[n] and weights w[n] on [-1, 1] (n <= 32), Newton on
+ * the Legendre recurrence in long double. */
+static void gauss_legendre(int n, double *x, double *w) {
+  for (int i = 0; i < n; i++) {
+    ld t = cosl(PI_L * ((ld)i + 0.75L) / ((ld)n + 0.5L)), dp = 1.0L;
+    for (int it = 0; it < 100; it++) {
+      ld p0 = 1.0L, p1 = t;
+      for (int k = 2; k <= n; k++) {
+        ld p2 = ((2 * k - 1) * t * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      dp = n * (t * p1 - p0) / (t * t - 1.0L);
+      ld dt = p1 / dp;
+      t -= dt;
+      if (fabsl(dt) < 1e-19L) break;
+    }
+    x[i] = (double)t;
+    w[i] = (double)(2.0L / ((1.0L - t * t) * dp * dp));
+  }
+}
+
+/* The free Stokeslet with the source's Faxen operator (coefficient fa = a^2/6)
+ * on a wall at offset s = z_wall - z0, eta = 1/pi: w = T, L, Z, X of
+ * slit_reference.py's wall_data. */
+static void wall_data(ld k, ld s, ld fa, ld w[4]) {
+  const ld eta = 1.0L / PI_L;
+  ld d = fabsl(s), E = expl(-k * d), sg = s > 0 ? 1.0L : -1.0L;
+  w[0] = E / (2 * eta * k);
+  w[1] = (1 - k * d) * E / (4 * eta * k) + fa * k * E / (2 * eta);
+  w[2] = (1 + k * d) * E / (4 * eta * k) - fa * k * E / (2 * eta);
+  w[3] = -s * E / (4 * eta) + fa * k * sg * E / (2 * eta);
+}
+
+/* The poloidal basis e^{-kz}, kz e^{-kz}, e^{-k(h-z)}, k(h-z) e^{-k(h-z)} and
+ * its derivatives d^r/dz^r / k^r, r = 0..3: B[r][basis]. */
+static void basis(ld k, ld z, ld h, ld B[4][4]) {
+  ld q = k * z, p = k * (h - z), e1 = expl(-q), e3 = expl(-p);
+  ld b[4][4] = {{e1, q * e1, e3, p * e3},
+                {-e1, (1 - q) * e1, e3, -(1 - p) * e3},
+                {e1, (q - 2) * e1, e3, (p - 2) * e3},
+                {-e1, (3 - q) * e1, e3, -(3 - p) * e3}};
+  memcpy(B, b, sizeof b);
+}
+
+/* Coefficients of (slit reflection) - (bottom) - (top) for a source at z0. */
+typedef struct src_coef { ld al, be, cz[4], ce[4]; } src_coef;
+
+/* Solve the 4 x 4 system M c = rhs for two right-hand sides (partial pivoting). */
+static void solve4(ld M[4][4], ld r[2][4]) {
+  for (int c = 0; c < 4; c++) {
+    int p = c;
+    for (int i = c + 1; i < 4; i++)
+      if (fabsl(M[i][c]) > fabsl(M[p][c])) p = i;
+    if (p != c) {
+      for (int j = 0; j < 4; j++) {
+        ld t = M[c][j];
+        M[c][j] = M[p][j];
+        M[p][j] = t;
+      }
+      for (int q = 0; q < 2; q++) {
+        ld t = r[q][c];
+        r[q][c] = r[q][p];
+        r[q][p] = t;
+      }
+    }
+    for (int i = c + 1; i < 4; i++) {
+      ld f = M[i][c] / M[c][c];
+      for (int j = c; j < 4; j++) M[i][j] -= f * M[c][j];
+      for (int q = 0; q < 2; q++) r[q][i] -= f * r[q][c];
+    }
+  }
+  for (int q = 0; q < 2; q++)
+    for (int i = 3; i >= 0; i--) {
+      ld s = r[q][i];
+      for (int j = i + 1; j < 4; j++) s -= M[i][j] * r[q][j];
+      r[q][i] = s / M[i][i];
+    }
+}
+
+static void source_coef(ld k, ld h, ld z0, ld fa, src_coef *c) {
+  ld Wb[4], Wt[4];
+  wall_data(k, -z0, fa, Wb);
+  wall_data(k, h - z0, fa, Wt);
+  /* right-hand sides (w, w'/k at z = 0, h) cancelling the free field: z force, e force */
+  ld rz[4] = {-Wb[2], -Wb[3], -Wt[2], -Wt[3]};
+  ld re[4] = {-Wb[3], Wb[1], -Wt[3], Wt[1]};
+  /* transverse: the slit's [[1, E], [E, 1]] solve minus the one-wall -Tb, -Tt, in
+   * the form without cancellation */
+  ld E = expl(-k * h), det = -expm1l(-2 * k * h);
+  c->al = E * (Wt[0] - E * Wb[0]) / det;
+  c->be = E * (Wb[0] - E * Wt[0]) / det;
+  ld B0[4][4], BH[4][4], M[4][4], r[2][4];
+  basis(k, 0.0L, h, B0);
+  basis(k, h, h, BH);
+  for (int j = 0; j < 4; j++) {
+    M[0][j] = B0[0][j];
+    M[1][j] = B0[1][j];
+    M[2][j] = BH[0][j];
+    M[3][j] = BH[1][j];
+    r[0][j] = rz[j];
+    r[1][j] = re[j];
+  }
+  solve4(M, r);
+  /* bottom alone: (A, B) = (w(0), w(0) + w'(0)/k); top alone: (C, D) = (w(h), w(h) - w'(h)/k) */
+  const ld *rr[2] = {rz, re};
+  ld *out[2] = {c->cz, c->ce};
+  for (int q = 0; q < 2; q++) {
+    out[q][0] = r[q][0] - rr[q][0];
+    out[q][1] = r[q][1] - (rr[q][1] + rr[q][0]);
+    out[q][2] = r[q][2] - rr[q][2];
+    out[q][3] = r[q][3] - (rr[q][2] - rr[q][3]);
+  }
+}
+
+/* The five Fourier scalars T, L, X, Y, Z of the correction at a target height
+ * with basis B (and e^{-kz}, e^{-k(h-z)}), the target's Faxen operator applied. */
+static void target_eval(const src_coef *c, ld B[4][4], ld eb, ld et, ld k, ld fa, ld out[5]) {
+  ld w[2][4];
+  const ld *cc[2] = {c->cz, c->ce};
+  for (int q = 0; q < 2; q++)
+    for (int rr = 0; rr < 4; rr++)
+      w[q][rr] = cc[q][0] * B[rr][0] + cc[q][1] * B[rr][1] + cc[q][2] * B[rr][2] + cc[q][3] * B[rr][3];
+  ld k2 = fa * k * k;
+  out[0] = c->al * eb + c->be * et;                   /* T (no Faxen: (d_z^2 - k^2) v = 0) */
+  out[1] = -(w[1][1] + k2 * (w[1][3] - w[1][1]));     /* L */
+  out[2] = w[0][1] + k2 * (w[0][3] - w[0][1]);        /* X */
+  out[3] = w[1][0] + k2 * (w[1][2] - w[1][0]);        /* Y */
+  out[4] = w[0][0] + k2 * (w[0][2] - w[0][0]);        /* Z */
+}
+
+static void fourier(ld k, ld h, ld z, ld z0, ld fa, ld out[5]) {
+  src_coef c;
+  ld B[4][4];
+  source_coef(k, h, z0, fa, &c);
+  basis(k, z, h, B);
+  target_eval(&c, B, expl(-k * z), expl(-k * (h - z)), k, fa, out);
+}
+
+static void bessel012(double x, double *j0, double *j1, double *j2) {
+  *j0 = gsl_sf_bessel_J0(x);
+  *j1 = gsl_sf_bessel_J1(x);
+  /* the recurrence loses digits only where J2 ~ x^2/8 is tiny */
+  *j2 = x > 0.1 ? 2.0 * *j1 / x - *j0 : gsl_sf_bessel_Jn(2, x);
+}
+
+int fib_slit_direct(double h, double a, double rho, double z, double z0, int nodes, double kfac,
+                    double S[5]) {
+  if (!(h > 2 * a) || nodes < 2 || nodes > 32 || !(kfac > 0) || rho < 0) return FIB_EINVAL;
+  double gx[32], gw[32];
+  gauss_legendre(nodes, gx, gw);
+  double cr = 2 * h - fabs(z - z0), w = 1.0 / h;
+  if (rho > 0 && M_PI / rho < w) w = M_PI / rho;
+  int npan = (int)ceil(kfac / cr / w);
+  ld acc[5] = {0, 0, 0, 0, 0}, fa = (ld)a * a / 6.0L;
+  for (int p = 0; p < npan; p++)
+    for (int i = 0; i < nodes; i++) {
+      double k = w * (p + 0.5 * (gx[i] + 1.0)), wk = 0.5 * w * gw[i], j0, j1, j2;
+      ld F[5];
+      fourier(k, h, z, z0, fa, F);
+      bessel012(k * rho, &j0, &j1, &j2);
+      ld f = (ld)(wk * k) / (2 * PI_L);
+      acc[0] += f * 0.5L * (F[0] + F[1]) * j0;
+      acc[1] += f * (F[1] - F[0]) * j2;
+      acc[2] += f * F[2] * j1;
+      acc[3] += f * F[3] * j1;
+      acc[4] += f * F[4] * j0;
+    }
+  /* units of mu0 = 1/(6 pi eta a), eta = 1/pi */
+  for (int s = 0; s < 5; s++) S[s] = (double)(acc[s] * 6.0L * a);
+  return FIB_SUCCESS;
+}
+
+/* Chebyshev T_0..T_{n-1} at t. */
+static void cheb(double t, int n, double *T) {
+  T[0] = 1.0;
+  if (n > 1) T[1] = t;
+  for (int m = 2; m < n; m++) T[m] = 2.0 * t * T[m - 1] - T[m - 2];
+}
+
+/* Values at the n Chebyshev-Lobatto points cos(pi j/(n - 1)) -> coefficients
+ * of T_0..T_{n-1} (the discrete cosine transform of type I), in place along one
+ * axis of stride st; cs[n * n] = cos(pi j k/(n - 1)), tmp[n] scratch. */
+static void dct1(double *v, int n, size_t st, const double *cs, double *tmp) {
+  for (int k = 0; k < n; k++) {
+    double s = 0.0;
+    for (int j = 0; j < n; j++) {
+      double f = v[(size_t)j * st] * cs[k * n + j];
+      s += (j == 0 || j == n - 1) ? 0.5 * f : f;
+    }
+    s *= 2.0 / (double)(n - 1);
+    tmp[k] = (k == 0 || k == n - 1) ? 0.5 * s : s;
+  }
+  for (int k = 0; k < n; k++) v[(size_t)k * st] = tmp[k];
+}
+
+static void dct1_table(int n, double *cs) {
+  for (int k = 0; k < n; k++)
+    for (int j = 0; j < n; j++) cs[k * n + j] = cos(M_PI * (double)j * (double)k / (double)(n - 1));
+}
+
+int fib_slit_table_build(double h, double a, double *tab) {
+  if (!(h > 2 * a)) return FIB_EINVAL;
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS, NN = NODES_TABLE };
+  double gx[NN], gw[NN];
+  gauss_legendre(NN, gx, gw);
+  /* one wavenumber grid for every (z, z0): the slowest decay 2h - |z - z0| >= h + 2a,
+   * panels resolving J(k rho) up to the table's end */
+  double w = WFAC_TABLE * M_PI / (FIB_SLIT_RHO_MAX * h);
+  if (1.0 / h < w) w = 1.0 / h;
+  int npan = (int)ceil(KFAC_TABLE / (h + 2 * a) / w);
+  size_t nk = (size_t)npan * NN, nzz = (size_t)NZ * NZ;
+  double *k = malloc(nk * sizeof *k), *J = malloc(3 * nk * sizeof *J);
+  double *F = malloc(4 * nzz * nk * sizeof *F);
+  if (!k || !J || !F) {
+    free(k);
+    free(J);
+    free(F);
+    return FIB_ENOMEM;
+  }
+  double zn[NZ];
+  for (int m = 0; m < NZ; m++) zn[m] = 0.5 * h + (0.5 * h - a) * cos(M_PI * m / (NZ - 1));
+  ld fa = (ld)a * a / 6.0L;
+  for (int p = 0; p < npan; p++)
+    for (int i = 0; i < NN; i++) {
+      size_t ik = (size_t)p * NN + (size_t)i;
+      double kk = w * (p + 0.5 * (gx[i] + 1.0)), f = 0.5 * w * gw[i] * kk / (2 * M_PI) * 6.0 * a;
+      k[ik] = kk;
+      src_coef c[NZ];
+      for (int n = 0; n < NZ; n++) source_coef(kk, h, zn[n], fa, &c[n]);
+      for (int m = 0; m < NZ; m++) {
+        ld B[4][4], eb = expl(-(ld)kk * zn[m]), et = expl(-(ld)kk * (h - zn[m]));
+        basis(kk, zn[m], h, B);
+        for (int n = 0; n < NZ; n++) {
+          if (m + n > NZ - 1) continue; /* the mirror fills it */
+          ld o[5];
+          target_eval(&c[n], B, eb, et, kk, fa, o);
+          size_t mn = (size_t)m * NZ + (size_t)n;
+          F[(0 * nzz + mn) * nk + ik] = (double)(f * 0.5L * (o[0] + o[1]));
+          F[(1 * nzz + mn) * nk + ik] = (double)(f * (o[1] - o[0]));
+          F[(2 * nzz + mn) * nk + ik] = (double)(f * o[2]);
+          F[(3 * nzz + mn) * nk + ik] = (double)(f * o[4]);
+        }
+      }
+    }
+  tab[0] = h;
+  tab[1] = a;
+  tab[2] = FIB_SLIT_RHO_MAX * h;
+  tab[3] = 0.0;
+  double *C = tab + 4;
+  const size_t per_q = nzz, per_p = (size_t)NR * nzz, per_s = (size_t)NP * per_p;
+  for (int p = 0; p < NP; p++)
+    for (int q = 0; q < NR; q++) {
+      double rho = h * (p + 0.5 * (1.0 + cos(M_PI * q / (NR - 1))));
+      for (size_t ik = 0; ik < nk; ik++) bessel012(k[ik] * rho, &J[ik], &J[nk + ik], &J[2 * nk + ik]);
+      for (int m = 0; m < NZ; m++)
+        for (int n = 0; n < NZ - m; n++) {
+          static const int which[4] = {0, 2, 1, 0}; /* A: J0, B: J2, X: J1, Z: J0 */
+          size_t mn = (size_t)m * NZ + (size_t)n;
+          for (int s = 0; s < 4; s++) {
+            if (s != FIB_SLIT_X && m > n) continue; /* reciprocity fills it */
+            const double *Fs = F + ((size_t)s * nzz + mn) * nk, *Js = J + (size_t)which[s] * nk;
+            double acc[4] = {0, 0, 0, 0};
+            size_t ik = 0;
+            for (; ik + 4 <= nk; ik += 4)
+              for (int u = 0; u < 4; u++) acc[u] += Fs[ik + (size_t)u] * Js[ik + (size_t)u];
+            for (; ik < nk; ik++) acc[0] += Fs[ik] * Js[ik];
+            C[(size_t)s * per_s + (size_t)p * per_p + (size_t)q * per_q + mn] = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+          }
+        }
+      /* the rest of the (z, z0) grid: reciprocity (A, B, Z symmetric), then the
+       * mirror (node m <-> NZ - 1 - m; X changes sign) */
+      for (int s = 0; s < 4; s++) {
+        double *v = C + (size_t)s * per_s + (size_t)p * per_p + (size_t)q * per_q;
+        if (s != FIB_SLIT_X)
+          for (int m = 0; m < NZ; m++)
+            for (int n = 0; n < m && m + n <= NZ - 1; n++) v[m * NZ + n] = v[n * NZ + m];
+        double sg = s == FIB_SLIT_X ? -1.0 : 1.0;
+        for (int m = 0; m < NZ; m++)
+          for (int n = NZ - m; n < NZ; n++) v[m * NZ + n] = sg * v[(NZ - 1 - m) * NZ + (NZ - 1 - n)];
+      }
+    }
+  free(k);
+  free(J);
+  free(F);
+  /* values -> coefficients along rho (q), z (m), z0 (n) */
+  double tmp[NR > NZ ? NR : NZ], csr[NR * NR], csz[NZ * NZ];
+  dct1_table(NR, csr);
+  dct1_table(NZ, csz);
+  for (int s = 0; s < 4; s++)
+    for (int p = 0; p < NP; p++) {
+      double *blk = C + (size_t)s * per_s + (size_t)p * per_p;
+      for (size_t mn = 0; mn < nzz; mn++) dct1(blk + mn, NR, per_q, csr, tmp);
+      for (int q = 0; q < NR; q++) {
+        for (int n = 0; n < NZ; n++) dct1(blk + (size_t)q * per_q + (size_t)n, NZ, NZ, csz, tmp);
+        for (int m = 0; m < NZ; m++) dct1(blk + (size_t)q * per_q + (size_t)m * NZ, NZ, 1, csz, tmp);
+        double *c = blk + (size_t)q * per_q;
+        /* the mirror z -> h - z is t -> -t on both heights: T_m T_n picks (-1)^(m+n) */
+        int odd = s == FIB_SLIT_X;
+        for (int m = 0; m < NZ; m++)
+          for (int n = 0; n < NZ; n++)
+            if (((m + n) & 1) != odd) c[m * NZ + n] = 0.0;
+        if (!odd)
+          for (int m = 0; m < NZ; m++)
+            for (int n = m + 1; n < NZ; n++) c[m * NZ + n] = c[n * NZ + m] = 0.5 * (c[m * NZ + n] + c[n * NZ + m]);
+      }
+    }
+  return FIB_SUCCESS;
+}
+
+void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]) {
+  double h = tab[0], a = tab[1], t = (2.0 * z - h) / (h - 2.0 * a);
+  t = t < -1.0 ? -1.0 : (t > 1.0 ? 1.0 : t);
+  cheb(t, FIB_SLIT_NZ, T);
+}
+
+void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
+  double h = tab[0], u = rho / h;
+  int p = (int)u;
+  if (p >= NP) p = NP - 1;
+  if (p < 0) p = 0;
+  double Tr[NR];
+  cheb(2.0 * (u - p) - 1.0, NR, Tr);
+  const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
+  static const int out[4] = {0, 1, 2, 4}; /* A, B, X, Z into S; Y from X's matrix */
+  for (int s = 0; s < 4; s++) {
+    const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+    int odd = s == FIB_SLIT_X;
+    double D[NZ * NZ];
+    /* contract rho first (contiguous), then the two heights over the nonzero parity */
+    for (size_t mn = 0; mn < per_q; mn++) D[mn] = 0.0;
+    for (int q = 0; q < NR; q++) {
+      const double *cq = c + (size_t)q * per_q;
+      double t = Tr[q];
+      for (size_t mn = 0; mn < per_q; mn++) D[mn] += t * cq[mn];
+    }
+    double acc = 0.0, accy = 0.0;
+    for (int m = 0; m < NZ; m++) {
+      double row = 0.0, rowy = 0.0;
+      for (int n = (m + odd) & 1; n < NZ; n += 2) {
+        row += D[m * NZ + n] * Tj[n];
+        rowy += D[m * NZ + n] * Ti[n];
+      }
+      acc += Ti[m] * row;
+      accy += Tj[m] * rowy;
+    }
+    S[out[s]] = acc;
+    if (odd) S[3] = -accy; /* Y(rho, zi, zj) = -X(rho, zj, zi) */
+  }
+}
+
+void fib_slit_block(const double S[5], const double e[2], double R[9]) {
+  double A = S[0], B = S[1], X = S[2], Y = S[3];
+  R[0] = A - B * (e[0] * e[0] - 0.5);
+  R[1] = R[3] = -B * e[0] * e[1];
+  R[4] = A - B * (e[1] * e[1] - 0.5);
+  R[2] = -X * e[0];
+  R[5] = -X * e[1];
+  R[6] = -Y * e[0];
+  R[7] = -Y * e[1];
+  R[8] = S[4];
+}

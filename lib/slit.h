@@ -1,0 +1,93 @@
+/* slit.h -- internal: the exact two-wall (slit) reflection correction at RPY
+ * level, the part of the rpy-slit rung that single-wall superposition misses.
+ * Not installed, not API.
+ *
+ * Geometry and units: no-slip walls at z = 0 and z = h, bead radius a, lengths
+ * in the unit of a (the project uses d, a = 1/2), eta = 1/pi; every block is a
+ * multiple of mu0 = 1/(6 pi eta a).  Target at (x, y, z), source at
+ * (x0, y0, z0), both heights in [a, h - a] (the rung's clamped centres),
+ * rho = |(x - x0, y - y0)|, e = (x - x0, y - y0)/rho (0 at rho = 0).
+ *
+ * The correction R = M_slit - M_RPY - dM_bottom - dM_top, with M_slit the exact
+ * slit mobility at RPY level (Faxen operators 1 + (a^2/6) lap at both ends) and
+ * dM_bottom, dM_top the single-wall Rotne-Prager-Blake images of rpy-wall2
+ * (lib/wall_kernels.h): the "images of images", regular in the slit (its
+ * nearest singularities sit at distance 2h - |z - z0| >= h + 2a, outside the
+ * fluid).  By rotation about z and reflection in the plane of e and z:
+ *     R_ab = A delta_ab - B (e_a e_b - delta_ab/2),  R_az = -X e_a,
+ *     R_za = -Y e_a,  R_zz = Z          (a, b in-plane)
+ * with scalars A, B, X, Y, Z of (rho, z, z0).  Reciprocity R(i<-j) = R(j<-i)^T
+ * gives A, B, Z symmetric in (z, z0) and Y(rho, z, z0) = -X(rho, z0, z); the
+ * mirror z -> h - z (P R P, P = diag(1, 1, -1)) keeps A, B, Z and flips X.
+ *
+ * Method (scripts/derive/slit_reference.py is the specification; Liron &
+ * Mochon, J. Eng. Math. 10, 287, 1976; Swan & Brady, Phys. Fluids 22, 103301,
+ * 2010; doc/hydrodynamics.md 3.2): per in-plane wavenumber k the reflected
+ * field of the slit (a 4 x 4 poloidal and a 2 x 2 transverse boundary system)
+ * minus the two single-wall reflections (closed form), in long double (the
+ * slit system's condition grows like 0.024 (kh)^-3), then Hankel transforms
+ *     A = int k dk/(2 pi) (T + L)/2 J0,  B = int k dk/(2 pi) (L - T) J2,
+ *     X = int k dk/(2 pi) X^ J1,  Y likewise,  Z = int k dk/(2 pi) Z^ J0
+ * by Gauss-Legendre panels.  The subtraction leaves an integrand that decays
+ * like e^{-k (2h - |z - z0|)}, so the range is [0, ~50/h].
+ *
+ * The table: Chebyshev-Lobatto interpolation, FIB_SLIT_NZ nodes in z and in z0
+ * over [a, h - a] and FIB_SLIT_NR nodes on each of FIB_SLIT_PANELS panels of
+ * width h in rho, i.e. over [0, FIB_SLIT_RHO_MAX h].  Beyond that the exact
+ * slit block is Hele-Shaw's to e^{-pi rho/h} (the slowest evanescent mode),
+ * and the rung uses it there. */
+#ifndef FIB_SLIT_H
+#define FIB_SLIT_H
+#include <stddef.h>
+
+#define FIB_SLIT_NZ 14     /* Chebyshev-Lobatto nodes in z and in z0 */
+#define FIB_SLIT_NR 18     /* Chebyshev-Lobatto nodes per rho panel */
+#define FIB_SLIT_PANELS 8  /* rho panels, each h wide */
+#define FIB_SLIT_RHO_MAX ((double)FIB_SLIT_PANELS) /* table range, in units of h */
+
+/* The scalars of one table entry, in this order. */
+/* (in the table; fib_slit_eval returns A, B, X, Y, Z) */
+enum { FIB_SLIT_A = 0, FIB_SLIT_B = 1, FIB_SLIT_X = 2, FIB_SLIT_Z = 3, FIB_SLIT_NS = 4 };
+
+/* Doubles of a table (independent of h): a 4-double header (h, a, and the
+ * table's rho range) and the coefficients
+ * c[s][panel][q][m][n], s < FIB_SLIT_NS. */
+#define FIB_SLIT_COEFFS (FIB_SLIT_NS * FIB_SLIT_PANELS * FIB_SLIT_NR * FIB_SLIT_NZ * FIB_SLIT_NZ)
+#define FIB_SLIT_TABLE_DOUBLES (4 + FIB_SLIT_COEFFS)
+
+/* The direct evaluation (the table's oracle): S[5] = A, B, X, Y, Z at (rho,
+ * z, z0) in units of mu0, by quadrature with `nodes` Gauss-Legendre nodes
+ * (2..32) per panel, panels at most min(1/h, pi/rho) wide on [0, kfac/(2h -
+ * |z - z0|)].  h > 2a, z and z0 in [a, h - a].  FIB_SUCCESS or FIB_EINVAL.
+ * Nothing allocates; about nodes x kfac x max(1, rho/h) Bessel triples. */
+int fib_slit_direct(double h, double a, double rho, double z, double z0, int nodes, double kfac,
+                    double S[5]);
+
+/* Fill tab[FIB_SLIT_TABLE_DOUBLES] (caller-owned) for channel width h > 2a
+ * and bead radius a: the quadrature of fib_slit_direct on one wavenumber grid
+ * shared by every table node (lib/slit.c, NODES_TABLE), then the Chebyshev coefficients, the
+ * mirror parity imposed (A, B, Z even in (t_z, t_z0) jointly, X odd) and
+ * A, B, Z symmetrised in (z, z0); only the quarter (A, B, Z) or half (X) of
+ * the height grid that reciprocity and the mirror leave is integrated.
+ * Allocates and frees its temporaries (4 NZ^2 + 4 doubles per wavenumber
+ * node, ~700 nodes at h = 50: about 4.5 MB).  FIB_SUCCESS, FIB_EINVAL (h <= 2a), FIB_ENOMEM. */
+int fib_slit_table_build(double h, double a, double *tab);
+
+/* T[FIB_SLIT_NZ] = the Chebyshev polynomials T_m(t) at the table variable
+ * t = (2z - h)/(h - 2a) of height z (clamped to [a, h - a]). */
+void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]);
+
+/* S[5] = A, B, X, Y, Z at rho (0 <= rho < FIB_SLIT_RHO_MAX h; clamped to the
+ * last panel beyond) for target and source heights given by their Chebyshev
+ * vectors Ti, Tj (fib_slit_cheb_z), in units of mu0; Y from the X table by
+ * reciprocity, Y(rho, zi, zj) = -X(rho, zj, zi).  About 4 NR NZ^2 + 3 NZ^2
+ * multiply-adds (the rho contraction first, then the heights over the
+ * nonzero parity); nothing allocates. */
+void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]);
+
+/* The 3 x 3 block R (row-major, target row, source column) from the scalars
+ * S[5] = A, B, X, Y, Z and the in-plane unit direction e[2] (target minus
+ * source; the zero vector at rho = 0), slit.h's decomposition. */
+void fib_slit_block(const double S[5], const double e[2], double R[9]);
+
+#endif
