@@ -66,6 +66,12 @@ typedef struct fib_mobility_type {
    * msg naming key and value (FIB_ERANGE: values the instance refuses).  Does
    * not allocate.  NULL: the rung has nothing to configure. */
   int (*configure)(fib_mobility *m, const fib_scene *s, char *msg, size_t len);
+  /* Fill the fresh workspace for the instance's geometry (m->h, m->a), once:
+   * fib_mobility_alloc calls it after allocating, so it may be slow and may
+   * allocate (and free) temporaries, unlike every operation above.  FIB_SUCCESS,
+   * else a status and fib_mobility_alloc returns NULL.  NULL: nothing to fill
+   * (rpy-slit tabulates its two-wall correction here). */
+  int (*init)(fib_mobility *m);
 } fib_mobility_type;
 
 /* Most threads an instance splits its pair passes over. */
@@ -101,8 +107,9 @@ const fib_mobility_type *fib_mobility_lookup(const char *name);
  * among those registered (doc/model.md section 10). Never NULL. */
 const fib_mobility_type *fib_mobility_auto(const fib_scene *s);
 
-/* Allocate an instance for n beads with channel (walls, h) and a copy of *flow.
- * NULL when out of memory. */
+/* Allocate an instance for n beads with channel (walls, h) and a copy of *flow,
+ * and run the type's init.  NULL when out of memory or when init fails (rpy-slit:
+ * h <= 2a). */
 fib_mobility *fib_mobility_alloc(const fib_mobility_type *T, size_t n, long walls,
                                  double h, const fib_flow *flow);
 

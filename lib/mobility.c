@@ -8,7 +8,7 @@
 #include "pair_dispatch.h"
 
 extern const fib_mobility_type fib_mobility_free_draining, fib_mobility_rpy, fib_mobility_rpy_wall1,
-    fib_mobility_rpy_wall2, fib_mobility_lub;
+    fib_mobility_rpy_wall2, fib_mobility_rpy_slit, fib_mobility_lub;
 
 /* Cheapest first; adding a rung adds one line here (style.md). */
 const fib_mobility_type *const fib_mobility_registry[] = {
@@ -16,6 +16,7 @@ const fib_mobility_type *const fib_mobility_registry[] = {
     &fib_mobility_rpy,
     &fib_mobility_rpy_wall1,
     &fib_mobility_rpy_wall2,
+    &fib_mobility_rpy_slit,
     &fib_mobility_lub,
     NULL,
 };
@@ -53,7 +54,7 @@ fib_mobility *fib_mobility_alloc(const fib_mobility_type *T, size_t n, long wall
   size_t ws = T->work_size ? T->work_size(n) : 0;
   m->work = ws ? calloc(1, ws) : NULL;
   m->scratch = malloc(6 * n * sizeof *m->scratch);
-  if ((ws && !m->work) || !m->scratch) {
+  if ((ws && !m->work) || !m->scratch || (T->init && T->init(m) != FIB_SUCCESS)) {
     fib_mobility_free(m);
     return NULL;
   }

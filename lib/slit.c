@@ -386,6 +386,58 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
   }
 }
 
+int fib_slit_panel(const double *tab, double rho) {
+  int p = (int)(rho / tab[0]);
+  return p >= FIB_SLIT_PANELS ? FIB_SLIT_PANELS - 1 : (p < 0 ? 0 : p);
+}
+
+void fib_slit_contract(const double *tab, int p, const double *Tj, double *W) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
+  const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
+  for (int s = 0; s < 4; s++) {
+    int odd = s == FIB_SLIT_X;
+    const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+    /* W[s][m][q]: q innermost, the pair loop's vector direction */
+    for (int q = 0; q < NR; q++)
+      for (int m = 0; m < NZ; m++) {
+        const double *row = c + (size_t)q * per_q + (size_t)m * NZ;
+        double acc = 0.0;
+        for (int n = (m + odd) & 1; n < NZ; n += 2) acc += row[n] * Tj[n];
+        W[((size_t)s * NZ + (size_t)m) * NR + (size_t)q] = acc;
+      }
+  }
+}
+
+void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
+                              const double *Wi, const double *Wj, double S[5]) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
+  double u = rho / tab[0];
+  int p = fib_slit_panel(tab, rho);
+  double Tr[NR], Pi[NW], Pj[NW];
+  cheb(2.0 * (u - p) - 1.0, NR, Tr);
+  /* S[s] = sum_{m,q} T_m(z_i) T_q(t_rho) W_j[s][m][q]: one dot product of length
+   * NZ NR per scalar against the outer product, reduced in vector lanes */
+  for (int m = 0; m < NZ; m++)
+    for (int q = 0; q < NR; q++) {
+      Pi[m * NR + q] = Ti[m] * Tr[q];
+      Pj[m * NR + q] = Tj[m] * Tr[q];
+    }
+  static const int slot[4] = {0, 1, 2, 4};
+  for (int s = 0; s < 4; s++) {
+    const double *w = Wj + (size_t)s * NW;
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
+    S[slot[s]] = acc;
+  }
+  /* Y(zi, zj) = -X(zj, zi): the target's own contraction of the X table */
+  const double *w = Wi + (size_t)FIB_SLIT_X * NW;
+  double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+  for (int k = 0; k < NW; k++) acc += Pj[k] * w[k];
+  S[3] = -acc;
+}
+
 void fib_slit_block(const double S[5], const double e[2], double R[9]) {
   double A = S[0], B = S[1], X = S[2], Y = S[3];
   R[0] = A - B * (e[0] * e[0] - 0.5);

@@ -85,6 +85,20 @@ void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]);
  * nonzero parity); nothing allocates. */
 void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]);
 
+/* The same by a source contraction made once per bead and panel (the rung's
+ * pass: its cost moves from 4 NR NZ^2 per pair to 5 NR NZ per pair plus
+ * 2 NR NZ^2 per bead and panel in use).  fib_slit_panel: the rho panel of rho
+ * (clamped to the last).  fib_slit_contract: W[4 NR NZ] (caller-owned) =
+ * sum_n c[s][p][q][m][n] T_n(z_j) for panel p and the source vector Tj.
+ * fib_slit_eval_contracted: S[5] as fib_slit_eval for rho in the panel of
+ * Wi and Wj, the contractions of the target's and the source's vectors Ti, Tj
+ * (Wi gives Y). */
+#define FIB_SLIT_W_DOUBLES (4 * FIB_SLIT_NR * FIB_SLIT_NZ)
+int fib_slit_panel(const double *tab, double rho);
+void fib_slit_contract(const double *tab, int p, const double *Tj, double *W);
+void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
+                              const double *Wi, const double *Wj, double S[5]);
+
 /* The 3 x 3 block R (row-major, target row, source column) from the scalars
  * S[5] = A, B, X, Y, Z and the in-plane unit direction e[2] (target minus
  * source; the zero vector at rho = 0), slit.h's decomposition. */

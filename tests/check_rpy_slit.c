@@ -1,10 +1,24 @@
-/* check_rpy_slit.c -- the exact slit correction (lib/slit.h) against its oracles
- * (issue 16; doc/hydrodynamics.md 3.2-3.3):
+/* check_rpy_slit.c -- the exact slit correction (lib/slit.h) and the rpy-slit
+ * rung against their oracles (issue 16; doc/hydrodynamics.md 3.2-3.3).
  *   - the fixtures of scripts/derive/slit_reference.py (tests/data/
  *     slit_reference.txt: 59 self entries, 7 pair blocks; the script's second,
- *     mpmath formulation): the direct quadrature to 1e-12 mu0;
- *   - the table against the direct quadrature at random (rho, z, z0).
+ *     mpmath formulation): the direct quadrature to 1e-12 mu0, the rung's table
+ *     to 1e-9 mu0;
+ *   - issue 16's table of mu_par, mu_perp at h = 3, 6, 10 d (6 decimals);
+ *   - the table against the direct quadrature at random (rho, z, z0), and the
+ *     rung's pass against the plain table evaluation;
+ *   - reciprocity M = M^T and the mirror z -> h - z (P M P);
+ *   - the receding walls: on the midplane h R_xx -> a (2 (9/16) 2 - 2 1.00412) / 2
+ *     (two single-wall leading terms minus Faxen's RPY-level midplane coefficient,
+ *     doc/hydrodynamics.md 3.2), and R -> 0 like 1/h;
+ *   - Hele-Shaw's far field at rho = 6h, and continuity where the rung switches
+ *     from the table to Hele-Shaw (rho = 8h);
+ *   - positive definiteness (Cholesky) where rpy-wall2 loses it: rows of beads
+ *     along both walls and straight midplane fibers (doc/accuracy.md, narrow
+ *     channels);
+ *   - what the rung accepts.
  * Units: a = 1/2, eta = 1/pi, mu0 = 1/3 (doc/model.md 1). */
+#include <lapacke.h>
 #include <stdio.h>
 #include <string.h>
 #include "fibtest.h"
@@ -15,6 +29,20 @@
 #include "wall_kernels.h"
 
 static const double a = 0.5;
+#define MU0 (1.0 / 3.0)
+
+static fib_mobility *rung(const char *name, size_t n, double h) {
+  fib_flow none = {&fib_flow_none, 0, 0, h};
+  fib_mobility *m = fib_mobility_alloc(fib_mobility_lookup(name), n, 2, h, &none);
+  ck_assert_ptr_nonnull(m);
+  return m;
+}
+
+/* Dense M / mu0 of n beads (M[9 n^2]). */
+static void dense(fib_mobility *m, const double *r, size_t n, double *M) {
+  ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+  for (size_t k = 0; k < 9 * n * n; k++) M[k] /= MU0;
+}
 
 /* ---- the fixtures ---- */
 #define NSELF_MAX 80
@@ -86,6 +114,69 @@ START_TEST(test_direct_fixtures) {
 }
 END_TEST
 
+/* Oracle: the same fixtures through the rung (table, fused passes, damping off
+ * since every bead is at least a from the walls): self blocks and two-bead
+ * dense matrices to 1e-9 mu0. */
+START_TEST(test_rung_fixtures) {
+  read_fixtures();
+  double worst = 0.0;
+  fib_mobility *m = NULL;
+  double hm = -1.0;
+  for (int k = 0; k < nself; k++) {
+    if (selfs[k][0] != hm) {
+      fib_mobility_free(m);
+      hm = selfs[k][0];
+      m = rung("rpy-slit", 1, hm);
+    }
+    double r[3] = {1.7, -0.4, selfs[k][1]}, M[9];
+    dense(m, r, 1, M);
+    worst = fmax(worst, fmax(fabs(M[0] - selfs[k][2]), fabs(M[8] - selfs[k][3])));
+    ck_assert_double_eq_tol(M[4], M[0], 1e-14);
+    ck_assert_double_eq_tol(M[1], 0.0, 1e-14);
+    ck_assert_double_eq_tol(M[2], 0.0, 1e-14);
+  }
+  fib_mobility_free(m);
+  ck_assert_msg(worst < 1e-9, "self: largest |diff| %.3g mu0", worst);
+  worst = 0.0;
+  for (int k = 0; k < npair; k++) {
+    m = rung("rpy-slit", 2, pairs[k][0]);
+    double r[6], M[36];
+    memcpy(r, pairs[k] + 1, 6 * sizeof *r);
+    dense(m, r, 2, M);
+    for (int p = 0; p < 3; p++)
+      for (int q = 0; q < 3; q++) {
+        worst = fmax(worst, fabs(M[6 * p + 3 + q] - pairs[k][7 + 3 * p + q]));  /* target 0, source 1 */
+        worst = fmax(worst, fabs(M[6 * (3 + q) + p] - pairs[k][7 + 3 * p + q])); /* its transpose */
+      }
+    fib_mobility_free(m);
+  }
+  ck_assert_msg(worst < 1e-9, "pairs: largest |diff| %.3g mu0", worst);
+}
+END_TEST
+
+/* Oracle: issue 16's table (mu_par/mu0, mu_perp/mu0 at z = a, 2a, H/4, H/2),
+ * to its 6 decimals. */
+START_TEST(test_issue_table) {
+  static const double H[3] = {3.0, 6.0, 10.0};
+  static const double tab[3][4][2] = {
+      {{0.472314, 0.246762}, {0.651269, 0.469548}, {0.600136, 0.370993}, {0.680077, 0.544522}},
+      {{0.495307, 0.249856}, {0.716719, 0.494795}, {0.787656, 0.637869}, {0.834560, 0.761704}},
+      {{0.498850, 0.249987}, {0.728316, 0.495971}, {0.870634, 0.775905}, {0.900004, 0.855632}}};
+  for (int i = 0; i < 3; i++) {
+    fib_mobility *m = rung("rpy-slit", 1, H[i]);
+    double zs[4] = {a, 2 * a, H[i] / 4, H[i] / 2};
+    for (int k = 0; k < 4; k++) {
+      double r[3] = {0.0, 0.0, zs[k]}, M[9];
+      dense(m, r, 1, M);
+      ck_assert_msg(fabs(M[0] - tab[i][k][0]) <= 5e-7 && fabs(M[8] - tab[i][k][1]) <= 5e-7,
+                    "h = %g z = %g: %.7f %.7f, issue 16 %.6f %.6f", H[i], zs[k], M[0], M[8], tab[i][k][0],
+                    tab[i][k][1]);
+    }
+    fib_mobility_free(m);
+  }
+}
+END_TEST
+
 /* Oracle: the table against the direct quadrature (more nodes, wider range: 24
  * a panel, 80/(2h - |z - z0|)) at 300 random (rho < 8h, z, z0) per width, all
  * five scalars, 1e-9 mu0 (measured <= 9e-11). */
@@ -117,13 +208,256 @@ START_TEST(test_table_vs_direct) {
 }
 END_TEST
 
+/* Oracle: the rung's pass (source contractions per panel, lib/slit.h) against
+ * the plain table evaluation fib_slit_eval, through the rung: M(rpy-slit) -
+ * M(rpy-wall2) = R block by block, 1e-14 mu0, for 25 beads spread over every
+ * table panel at h = 4. */
+START_TEST(test_pass_vs_eval) {
+  enum { N = 25 };
+  const double h = 4.0;
+  double r[3 * N], *Ms = malloc(81 * N * N * sizeof *Ms), *Mw = malloc(81 * N * N * sizeof *Mw);
+  double *tab = malloc(FIB_SLIT_TABLE_DOUBLES * sizeof *tab);
+  ck_assert(Ms && Mw && tab);
+  unsigned long long seed = 11;
+  for (int i = 0; i < N; i++) {
+    r[3 * i] = 1.3 * i;
+    r[3 * i + 1] = 9.0 * fib_test_uniform(&seed);
+    r[3 * i + 2] = a + (h - 2 * a) * fib_test_uniform(&seed);
+  }
+  fib_mobility *s = rung("rpy-slit", N, h), *w = rung("rpy-wall2", N, h);
+  dense(s, r, N, Ms);
+  dense(w, r, N, Mw);
+  fib_mobility_free(s);
+  fib_mobility_free(w);
+  ck_assert_int_eq(fib_slit_table_build(h, a, tab), FIB_SUCCESS);
+  double worst = 0.0;
+  for (int i = 0; i < N; i++)
+    for (int j = 0; j < N; j++) {
+      double dx = r[3 * i] - r[3 * j], dy = r[3 * i + 1] - r[3 * j + 1], rho = hypot(dx, dy);
+      if (rho >= FIB_SLIT_RHO_MAX * h) continue;
+      double e[2] = {rho > 0 ? dx / rho : 0, rho > 0 ? dy / rho : 0}, Ti[FIB_SLIT_NZ], Tj[FIB_SLIT_NZ], S[5], R[9];
+      fib_slit_cheb_z(tab, r[3 * i + 2], Ti);
+      fib_slit_cheb_z(tab, r[3 * j + 2], Tj);
+      fib_slit_eval(tab, rho, Ti, Tj, S);
+      fib_slit_block(S, e, R);
+      for (int p = 0; p < 3; p++)
+        for (int q = 0; q < 3; q++) {
+          size_t k = (size_t)(3 * i + p) * 3 * N + (size_t)(3 * j + q);
+          worst = fmax(worst, fabs(Ms[k] - Mw[k] - R[3 * p + q]));
+        }
+    }
+  ck_assert_msg(worst < 1e-14, "pass vs fib_slit_eval: %.3g mu0", worst);
+  free(Ms);
+  free(Mw);
+  free(tab);
+}
+END_TEST
+
+/* Oracle: the reciprocal theorem M = M^T (1e-14 relative) and the mirror
+ * z -> h - z: M(mirrored beads) = P M P, P = diag(1, 1, -1) per bead. */
+START_TEST(test_reciprocity_mirror) {
+  enum { N = 12 };
+  static const double hs[] = {2.5, 5.0, 30.0};
+  unsigned long long seed = 3;
+  for (size_t ih = 0; ih < 3; ih++) {
+    double h = hs[ih], r[3 * N], rm[3 * N], M[9 * N * N], Mm[9 * N * N];
+    for (int i = 0; i < N; i++) {
+      /* a loose column (no two beads closer than 2a in x) over the whole width */
+      r[3 * i] = 1.1 * i + 0.05 * fib_test_uniform(&seed);
+      r[3 * i + 1] = 3.0 * fib_test_uniform(&seed) + (i % 3 == 0 ? 30.0 * h : 0.0); /* some beyond 8h */
+      r[3 * i + 2] = a + (h - 2 * a) * fib_test_uniform(&seed);
+      rm[3 * i] = r[3 * i];
+      rm[3 * i + 1] = r[3 * i + 1];
+      rm[3 * i + 2] = h - r[3 * i + 2];
+    }
+    fib_mobility *m = rung("rpy-slit", N, h);
+    dense(m, r, N, M);
+    dense(m, rm, N, Mm);
+    fib_mobility_free(m);
+    double sc = 0.0, asym = 0.0, mir = 0.0;
+    size_t d = 3 * N;
+    for (size_t k = 0; k < d * d; k++) sc = fmax(sc, fabs(M[k]));
+    for (size_t i = 0; i < d; i++)
+      for (size_t j = 0; j < d; j++) {
+        asym = fmax(asym, fabs(M[i * d + j] - M[j * d + i]));
+        double sg = ((i % 3 == 2) != (j % 3 == 2)) ? -1.0 : 1.0;
+        mir = fmax(mir, fabs(Mm[i * d + j] - sg * M[i * d + j]));
+      }
+    ck_assert_msg(asym <= 1e-14 * sc, "h = %g: |M - M^T| %.3g", h, asym);
+    ck_assert_msg(mir <= 1e-12 * sc, "h = %g: mirror %.3g", h, mir);
+  }
+}
+END_TEST
+
+/* Oracle: receding walls.  On the midplane of a wide slit the exact parallel
+ * self mobility is 1 - 1.00412 (a/l) + O((a/l)^3), l = h/2 (Faxen's series at
+ * RPY level, doc/hydrodynamics.md 3.2), the superposition 1 - 2 (9/16)(a/l) +
+ * O((a/l)^3): h R_xx -> a (9/4 - 2 x 1.00412) = 0.12088 (three digits at h = 200),
+ * and R vanishes like 1/h also for a pair 20 d from both walls at h = 50. */
+START_TEST(test_receding_walls) {
+  double prev = 0.0;
+  static const double hs[] = {50.0, 100.0, 200.0};
+  for (int k = 0; k < 3; k++) {
+    double h = hs[k], r[6] = {0, 0, h / 2, 3.0, 0, h / 2}, Ms[36], Mw[36];
+    fib_mobility *s = rung("rpy-slit", 2, h), *w = rung("rpy-wall2", 2, h);
+    dense(s, r, 2, Ms);
+    dense(w, r, 2, Mw);
+    double hR = h * (Ms[0] - Mw[0]);
+    if (k == 2) ck_assert_msg(fabs(hR - a * (2.25 - 2 * 1.00412)) < 2e-4, "h R_xx = %.6f", hR);
+    if (k > 0) ck_assert_msg(fabs(hR - prev) < 2e-3 * hR, "h R_xx %.6f then %.6f", prev, hR);
+    prev = hR;
+    if (k == 0) {
+      double r2[6] = {0, 0, 20.0, 3.0, 0, 30.0};
+      dense(s, r2, 2, Ms);
+      dense(w, r2, 2, Mw);
+      for (int p = 0; p < 36; p++) ck_assert_double_le(fabs(Ms[p] - Mw[p]), 0.02);
+    }
+    fib_mobility_free(s);
+    fib_mobility_free(w);
+  }
+}
+END_TEST
+
+/* Oracle: Hele-Shaw's far field M_ab = 3 w_i w_j (2 e_a e_b - delta_ab)/(2 pi eta
+ * h^3 rho^2), w = z (h - z) - a^2/3 (doc/hydrodynamics.md 3.2), at rho = 6h
+ * inside the table (1e-5 relative: the evanescent modes, e^{-6 pi} ~ 7e-9
+ * times their amplitude); the rung's switch to it at rho = 8h is continuous
+ * to 1e-10 mu0. */
+START_TEST(test_hele_shaw) {
+  static const double cases[][3] = {{3.0, 1.0, 1.7}, {6.0, 3.0, 1.2}, {10.0, 2.0, 7.5}};
+  for (int k = 0; k < 3; k++) {
+    double h = cases[k][0], zi = cases[k][1], zj = cases[k][2], ph = 0.6;
+    fib_mobility *m = rung("rpy-slit", 2, h);
+    double rho = 6 * h, e[2] = {cos(ph), sin(ph)}, r[6] = {rho * e[0], rho * e[1], zi, 0, 0, zj}, M[36];
+    dense(m, r, 2, M);
+    double wi = zi * (h - zi) - a * a / 3, wj = zj * (h - zj) - a * a / 3, worst = 0.0, sc = 0.0;
+    for (int p = 0; p < 3; p++)
+      for (int q = 0; q < 3; q++) {
+        double hs = (p < 2 && q < 2) ? 9 * a * wi * wj * (2 * e[p] * e[q] - (p == q)) / (h * h * h * rho * rho) : 0.0;
+        worst = fmax(worst, fabs(M[6 * p + 3 + q] - hs));
+        sc = fmax(sc, fabs(hs));
+      }
+    ck_assert_msg(worst < 1e-5 * sc, "h = %g: Hele-Shaw at 6h: %.3g of %.3g", h, worst, sc);
+    /* across the switch */
+    double Mlo[36], Mhi[36], rl[6], rr[6], s8 = FIB_SLIT_RHO_MAX * h;
+    memcpy(rl, r, sizeof r);
+    memcpy(rr, r, sizeof r);
+    rl[0] = s8 * (1 - 1e-12) * e[0];
+    rl[1] = s8 * (1 - 1e-12) * e[1];
+    rr[0] = s8 * (1 + 1e-12) * e[0];
+    rr[1] = s8 * (1 + 1e-12) * e[1];
+    dense(m, rl, 2, Mlo);
+    dense(m, rr, 2, Mhi);
+    double jump = 0.0;
+    for (int p = 0; p < 36; p++) jump = fmax(jump, fabs(Mlo[p] - Mhi[p]));
+    ck_assert_msg(jump < 1e-10, "h = %g: jump at rho = 8h %.3g mu0", h, jump);
+    fib_mobility_free(m);
+  }
+}
+END_TEST
+
+/* 0 when the dense mobility of the rung at r (n beads) has a Cholesky factor. */
+static int cholesky(const char *name, double h, const double *r, size_t n) {
+  size_t d = 3 * n;
+  double *M = malloc(d * d * sizeof *M);
+  ck_assert_ptr_nonnull(M);
+  fib_mobility *m = rung(name, n, h);
+  ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
+  fib_mobility_free(m);
+  lapack_int info = LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)d, M, (lapack_int)d);
+  free(M);
+  return (int)info;
+}
+
+/* Oracle: the slit mobility is a Gram matrix (doc/hydrodynamics.md 1), so
+ * positive definite: rows of k beads (spacing 1.05) touching both walls, and
+ * straight midplane fibers of 10-60 beads (spacing 1.05), at h = 2.5, 5, 10,
+ * 50 -- including the cases rpy-wall2 fails (asserted too: the midplane fiber
+ * of 30 at h = 10, the rows of 10 at h = 50, doc/accuracy.md narrow channels). */
+START_TEST(test_definite) {
+  static const double hs[] = {2.5, 5.0, 10.0, 50.0};
+  static const int ks[] = {1, 5, 10, 30};
+  static const int Ns[] = {10, 30, 60};
+  double *r = malloc(3 * 60 * sizeof *r);
+  ck_assert_ptr_nonnull(r);
+  for (int ih = 0; ih < 4; ih++) {
+    double h = hs[ih];
+    for (int q = 0; q < 4; q++) {
+      int k = ks[q];
+      for (int i = 0; i < k; i++) {
+        r[3 * i] = r[3 * (k + i)] = 1.05 * i;
+        r[3 * i + 1] = r[3 * (k + i) + 1] = 0.0;
+        r[3 * i + 2] = a;
+        r[3 * (k + i) + 2] = h - a;
+      }
+      ck_assert_msg(cholesky("rpy-slit", h, r, (size_t)(2 * k)) == 0, "rows of %d at h = %g", k, h);
+    }
+    for (int q = 0; q < 3; q++) {
+      int N = Ns[q];
+      for (int i = 0; i < N; i++) {
+        r[3 * i] = 1.05 * i;
+        r[3 * i + 1] = 0.0;
+        r[3 * i + 2] = h / 2;
+      }
+      ck_assert_msg(cholesky("rpy-slit", h, r, (size_t)N) == 0, "midplane fiber of %d at h = %g", N, h);
+    }
+  }
+  for (int i = 0; i < 30; i++) {
+    r[3 * i] = 1.05 * i;
+    r[3 * i + 1] = 0.0;
+    r[3 * i + 2] = 5.0;
+  }
+  ck_assert_int_ne(cholesky("rpy-wall2", 10.0, r, 30), 0);
+  for (int i = 0; i < 10; i++) {
+    r[3 * i] = r[3 * (10 + i)] = 1.05 * i;
+    r[3 * i + 1] = r[3 * (10 + i) + 1] = 0.0;
+    r[3 * i + 2] = a;
+    r[3 * (10 + i) + 2] = 50.0 - a;
+  }
+  ck_assert_int_ne(cholesky("rpy-wall2", 50.0, r, 20), 0);
+  free(r);
+}
+END_TEST
+
+/* Oracle: doc/model.md 3 -- the rung accepts two walls at h > 2 d only; an
+ * instance needs h > 2a (the table's height range). */
+START_TEST(test_accepts) {
+  const fib_mobility_type *T = fib_mobility_lookup("rpy-slit");
+  ck_assert_ptr_nonnull(T);
+  fib_fiber_spec fs;
+  memset(&fs, 0, sizeof fs);
+  fs.N = 20; fs.k = 10.0; fs.l0 = 1.05; fs.z0 = 1.2;
+  fib_scene s;
+  memset(&s, 0, sizeof s);
+  s.n_fibers = 1; s.fiber = &fs; s.walls = 2; s.vm = 1.0;
+  char msg[256];
+  s.h = 2.1;
+  ck_assert_int_eq(fib_mobility_accepts(T, &s, msg, sizeof msg), FIB_SUCCESS);
+  s.h = 2.0;
+  ck_assert_int_eq(fib_mobility_accepts(T, &s, msg, sizeof msg), FIB_EREFUSED);
+  ck_assert_ptr_nonnull(strstr(msg, "channel.h"));
+  s.h = 10.0;
+  s.walls = 1;
+  ck_assert_int_eq(fib_mobility_accepts(T, &s, msg, sizeof msg), FIB_EREFUSED);
+  ck_assert_ptr_nonnull(strstr(msg, "channel.walls"));
+  ck_assert_ptr_null(fib_mobility_alloc(T, 3, 2, 1.0, NULL));
+}
+END_TEST
 
 static Suite *rpy_slit_suite(void) {
   Suite *s = suite_create("rpy_slit");
   TCase *tc = tcase_create("core");
   tcase_set_timeout(tc, 300);
   tcase_add_test(tc, test_direct_fixtures);
+  tcase_add_test(tc, test_rung_fixtures);
+  tcase_add_test(tc, test_issue_table);
   tcase_add_test(tc, test_table_vs_direct);
+  tcase_add_test(tc, test_pass_vs_eval);
+  tcase_add_test(tc, test_reciprocity_mirror);
+  tcase_add_test(tc, test_receding_walls);
+  tcase_add_test(tc, test_hele_shaw);
+  tcase_add_test(tc, test_definite);
+  tcase_add_test(tc, test_accepts);
   suite_add_tcase(s, tc);
   return s;
 }
