@@ -194,7 +194,9 @@ fib_run *fib_run_alloc(const fib_scene *s, int *status, char *msg, size_t len) {
   /* Superposed single-wall images (rpy-wall2) can lose definiteness in many
    * arrangements (doc/accuracy.md "Narrow channels"): check the mobility at the
    * first step and then at most once per output interval and PD_CHECK_STEPS
-   * steps (check_definite), up to PD_CHECK_MAX_BEADS beads (its dense copy). */
+   * steps (check_definite), up to PD_CHECK_MAX_BEADS beads (its dense copy).
+   * rpy-slit (also both walls) keeps the check as a guard of its table and
+   * its clamp near the walls (1 % of its default-scene CPU time). */
   run->t_pd = -INFINITY;
   run->steps_pd = 0;
   if ((T->caps & FIB_MOB_WALL1) && (T->caps & FIB_MOB_WALL2) && run->B <= PD_CHECK_MAX_BEADS) {
@@ -570,11 +572,17 @@ static int check_definite(fib_run *run, double t, const double *r, char *det, si
       LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'N', 'I', 'L', (lapack_int)d3, run->Mpd, (lapack_int)d3, 0.0, 0.0, 1, 1, 0.0,
                      &m, &lmin, &zdum, 1, isuppz) != 0)
     lmin = NAN;
+  /* rpy-slit has no superposition error: its exact slit mobility is a Gram matrix for
+   * beads apart inside the channel, so a failure there points elsewhere */
+  const char *why = strcmp(run->mob->type->name, "rpy-slit") == 0
+                        ? "not expected of the exact slit mobility (overlapping beads, or beads within a of "
+                          "a wall?); use rung lub"
+                        : "the superposed single-wall images fail with beads near both walls or fibers or "
+                          "clusters wide against h; use a wider channel, rung rpy-slit or rung lub";
   snprintf(det, len,
            "the %s mobility is not positive definite at t = %.9g (smallest eigenvalue %.3g mu0, %zu beads, "
-           "h = %g): the superposed single-wall images fail with beads near both walls or fibers or "
-           "clusters wide against h; use a wider channel or rung lub",
-           run->mob->type->name, t, 3.0 * lmin /* mu0 = 1/3 */, run->B, run->scene->h);
+           "h = %g): %s",
+           run->mob->type->name, t, 3.0 * lmin /* mu0 = 1/3 */, run->B, run->scene->h, why);
   return FIB_END_SOLVER_FAILURE;
 }
 

@@ -206,6 +206,37 @@ START_TEST(test_indefinite_mobility) {
 }
 END_TEST
 
+/* Oracle: the exact slit mobility is positive definite (doc/accuracy.md,
+ * rpy-slit): the issue-16 scene that ends rpy-wall2 at its first check (30
+ * beads on the midplane of h = 10) runs to t_end on rpy-slit; and on the
+ * default scene (h = 50, the far wall 40 d from the fiber) rpy-slit flips 3
+ * times with tau_1 within 0.5 % of rpy-wall2's (measured 0.08 %). */
+START_TEST(test_slit_rung_runs) {
+  const char *kv_mid[] = {"model.rung=rpy-slit", "channel.h=10", "fiber.N=30", "fiber.z0=5",
+                          "run.t_end=5", "run.dt_out=1", NULL};
+  fib_scene *s = fib_test_scene(kv_mid);
+  fib_run *run;
+  rec r = {0};
+  const fib_run_summary *sum = execute(&run, s, &r, NULL);
+  ck_assert_msg(strcmp(fib_end_word(sum->end), "t-end") == 0, "%s: %s", fib_end_word(sum->end), sum->detail);
+  fib_run_free(run);
+  fib_scene_free(s);
+  double tau1[2];
+  for (int k = 0; k < 2; k++) {
+    const char *kv[] = {k ? "model.rung=rpy-slit" : "model.rung=rpy-wall2", "run.max_flips=3", NULL};
+    s = fib_test_scene(kv);
+    rec r2 = {0};
+    sum = execute(&run, s, &r2, NULL);
+    ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
+    ck_assert_uint_eq(sum->fiber[0].n_flips, 3);
+    tau1[k] = sum->fiber[0].tau[0];
+    fib_run_free(run);
+    fib_scene_free(s);
+  }
+  ck_assert_msg(fabs(tau1[1] - tau1[0]) < 0.005 * tau1[0], "tau_1 %.6g (rpy-slit) vs %.6g", tau1[1], tau1[0]);
+}
+END_TEST
+
 /* Model only what the scene needs: a planar scene integrates (x, z) per bead,
  * a non-planar one (x, y, z); model.planar = off forces 3D. */
 START_TEST(test_planar_dimension) {
@@ -361,6 +392,7 @@ static Suite *run_suite(void) {
   tcase_add_test(tc, test_budget_statuses);
   tcase_add_test(tc, test_bead_overlap);
   tcase_add_loop_test(tc, test_indefinite_mobility, 0, 3);
+  tcase_add_test(tc, test_slit_rung_runs);
   tcase_add_test(tc, test_planar_dimension);
   tcase_add_test(tc, test_wall_repulsion_force);
   tcase_add_test(tc, test_frozen_jacobian_free_rung);
