@@ -17,8 +17,9 @@
  * Gram-form mobility at RPY level for non-overlapping beads, positive definite
  * where superposition is not (tests/check_rpy_slit.c).
  *
- * The ambient term is rpy-wall2's: v0 + Faxen + the stresslet coupling with
- * superposed single-wall images (no slit correction of the stresslet yet).
+ * The ambient term is rpy-wall2's (v0 + Faxen + the stresslet coupling with
+ * superposed single-wall images) plus the same kind of correction for the
+ * stresslet coupling (lib/slit.h, P, Q, W) of each bead's Exz strain.
  * The R pass is a serial O(n^2) loop (run.threads splits only the fused passes). */
 #include <math.h>
 #include "fib_mobility.h"
@@ -29,20 +30,21 @@
 #include "wall_kernels.h"
 
 /* Workspace: [rpy-wall2's][table FIB_SLIT_TABLE_DOUBLES][xt 3n][b n][Tz NZ n]
- * [W FIB_SLIT_W_DOUBLES n] (8 KB a bead: each bead's source contraction for the
- * panel being processed). */
+ * [W FIB_SLIT_W_DOUBLES n][exz n] (14 KB a bead: each bead's source contraction
+ * for the panel being processed). */
 static size_t work_size(size_t n) {
   return fib_wall_work_size(n) +
-         (FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ + FIB_SLIT_W_DOUBLES) * n) * sizeof(double);
+         (FIB_SLIT_TABLE_DOUBLES + (5 + FIB_SLIT_NZ + FIB_SLIT_W_DOUBLES) * n) * sizeof(double);
 }
 
-typedef struct slit_view { double *tab, *xt, *b, *Tz, *W; } slit_view;
+typedef struct slit_view { double *tab, *xt, *b, *Tz, *W, *exz; } slit_view;
 
 static slit_view view(const fib_mobility *m) {
   double *w = (double *)(void *)((char *)m->work + fib_wall_work_size(m->n));
   size_t n = m->n;
   slit_view v = {w, w + FIB_SLIT_TABLE_DOUBLES, w + FIB_SLIT_TABLE_DOUBLES + 3 * n,
-                 w + FIB_SLIT_TABLE_DOUBLES + 4 * n, w + FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ) * n};
+                 w + FIB_SLIT_TABLE_DOUBLES + 4 * n, w + FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ) * n,
+                 w + FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ + FIB_SLIT_W_DOUBLES) * n};
   return v;
 }
 
@@ -138,7 +140,7 @@ static void slit_pass(const fib_mobility *m, const slit_view *v, const double *F
     }
   for (int p = 0; p < FIB_SLIT_PANELS; p++) {
     if (!(used & (1u << p))) continue;
-    for (size_t j = 0; j < n; j++) fib_slit_contract(v->tab, p, v->Tz + FIB_SLIT_NZ * j, v->W + FIB_SLIT_W_DOUBLES * j);
+    for (size_t j = 0; j < n; j++) fib_slit_contract(v->tab, p, 0, 4, v->Tz + FIB_SLIT_NZ * j, v->W + FIB_SLIT_W_DOUBLES * j);
     for (size_t i = 0; i < n; i++)
       for (size_t j = i; j < n; j++) {
         double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
@@ -177,12 +179,95 @@ static int assemble(const fib_mobility *m, const double *r, double *M) {
   return FIB_SUCCESS;
 }
 
-static int ambient(const fib_mobility *m, const double *r, double *U) { return fib_wall_ambient(m, 1, r, U); }
+/* dU[3] (velocity) of target i from the stresslet correction of source j for
+ * unit Exz_j, beyond the table: the exact slit's far field minus what
+ * fib_wall_ambient added (the free stresslet pair and both single-wall images).
+ * The exact far field is Hele-Shaw's d/dz0 (the x derivative acts on the
+ * evanescent G_az only): -S_xz d/dz0 M_HS,ax with S_xz = (20/3) a^3 (eta = 1/pi),
+ * w_j' = h - 2 z_j (the source's Faxen leaves the derivative of the quadratic). */
+static void far_stresslet(const fib_mobility *m, const slit_view *v, size_t i, size_t j, double rho,
+                          const double e[2], double dU[3]) {
+  const double *xi = v->xt + 3 * i, *xj = v->xt + 3 * j;
+  double a = m->a, h = m->h, E[9] = {0, 0, 1, 0, 0, 0, 1, 0, 0}, Ub[3], Ut[3];
+  double d[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]}, r = sqrt(rho * rho + d[2] * d[2]);
+  double n[3] = {d[0] / r, d[1] / r, d[2] / r}, al, be, Uf[3];
+  fib_rpy_stresslet(r, a, &al, &be);
+  fib_rpy_stresslet_apply(al, be, n, E, Uf);
+  fib_wall_stresslet(xi, xj, E, a, Ub);
+  fib_wall_stresslet_top(xi, xj, E, a, h, Ut);
+  double wi = xi[2] * (h - xi[2]) - a * a / 3.0, c = -(20.0 / 3.0) * a * a * a * 3.0 * wi * (h - 2.0 * xj[2]) /
+                                                           (2.0 * h * h * h * rho * rho);
+  double hs[3] = {c * (2.0 * e[0] * e[0] - 1.0), c * 2.0 * e[1] * e[0], 0.0};
+  for (int p = 0; p < 3; p++) dU[p] = hs[p] - Uf[p] - Ub[p] - Ut[p];
+}
+
+/* rpy-wall2's ambient term plus the slit correction of the stresslet coupling
+ * for the Exz part of each bead's strain (every flow of fib_flow.h is of that
+ * form; other components keep the superposed images): the self terms, the
+ * pairs panel by panel as in slit_pass (both directions of a pair: the
+ * coefficients are not symmetric in (z_i, z_j)), and Hele-Shaw beyond the table. */
+static int ambient(const fib_mobility *m, const double *r, double *U) {
+  int st = fib_wall_ambient(m, 1, r, U);
+  if (st || m->flow.type == &fib_flow_none) return st;
+  slit_view v = view(m);
+  prepare(m, &v, r);
+  size_t n = m->n;
+  int any = 0;
+  for (size_t j = 0; j < n; j++) {
+    double E[9];
+    fib_flow_strain(&m->flow, r + 3 * j, E);
+    v.exz[j] = v.b[j] * 0.5 * (E[2] + E[6]);
+    any |= v.exz[j] != 0.0;
+  }
+  if (!any) return FIB_SUCCESS;
+  double rmax = v.tab[2], e[2], PQW[3];
+  unsigned used = 0, far = 0;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i; j < n; j++) {
+      double rho = separation(&v, i, j, e);
+      if (rho < rmax) used |= 1u << fib_slit_panel(v.tab, rho);
+      else far = 1;
+    }
+  for (int p = 0; p < FIB_SLIT_PANELS; p++) {
+    if (!(used & (1u << p))) continue;
+    for (size_t j = 0; j < n; j++)
+      fib_slit_contract(v.tab, p, FIB_SLIT_P, FIB_SLIT_NS, v.Tz + FIB_SLIT_NZ * j, v.W + FIB_SLIT_W_DOUBLES * j);
+    for (size_t i = 0; i < n; i++)
+      for (size_t j = i; j < n; j++) {
+        double rho = separation(&v, i, j, e);
+        if (v.b[i] * v.b[j] == 0.0 || rho >= rmax || fib_slit_panel(v.tab, rho) != p) continue;
+        /* target i, source j (direction e) */
+        double c = v.b[i] * v.exz[j];
+        fib_slit_eval_stresslet_contracted(v.tab, rho, v.Tz + FIB_SLIT_NZ * i, v.W + FIB_SLIT_W_DOUBLES * j, PQW);
+        U[3 * i] += c * (PQW[0] - PQW[1] * (e[0] * e[0] - 0.5));
+        U[3 * i + 1] -= c * PQW[1] * e[0] * e[1];
+        U[3 * i + 2] += c * PQW[2] * e[0];
+        if (j == i) continue;
+        /* target j, source i (direction -e) */
+        c = v.b[j] * v.exz[i];
+        fib_slit_eval_stresslet_contracted(v.tab, rho, v.Tz + FIB_SLIT_NZ * j, v.W + FIB_SLIT_W_DOUBLES * i, PQW);
+        U[3 * j] += c * (PQW[0] - PQW[1] * (e[0] * e[0] - 0.5));
+        U[3 * j + 1] -= c * PQW[1] * e[0] * e[1];
+        U[3 * j + 2] -= c * PQW[2] * e[0];
+      }
+  }
+  if (!far) return FIB_SUCCESS;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i + 1; j < n; j++) {
+      double rho = separation(&v, i, j, e), dU[3], me[2] = {-e[0], -e[1]};
+      if (v.b[i] * v.b[j] == 0.0 || rho < rmax) continue;
+      far_stresslet(m, &v, i, j, rho, e, dU);
+      for (int p = 0; p < 3; p++) U[3 * i + p] += v.b[i] * v.exz[j] * dU[p];
+      far_stresslet(m, &v, j, i, rho, me, dU);
+      for (int p = 0; p < 3; p++) U[3 * j + p] += v.b[j] * v.exz[i] * dU[p];
+    }
+  return FIB_SUCCESS;
+}
 
 const fib_mobility_type fib_mobility_rpy_slit = {
     .name = "rpy-slit",
-    .description = "rpy + exact two-wall (slit) reflection, tabulated; stresslet coupling superposed "
-                   "as rpy-wall2",
+    .description = "rpy + exact two-wall (slit) reflection at RPY level, tabulated, for the mobility "
+                   "and the stresslet coupling",
     .reference = "Liron & Mochon, J. Eng. Math. 10, 287 (1976); Swan & Brady, Phys. Fluids 22, 103301 "
                  "(2010); Balboa Usabiaga, Delmotte & Donev (2017) (damping)",
     .caps = FIB_MOB_PAIR | FIB_MOB_STRESSLET | FIB_MOB_WALL1 | FIB_MOB_WALL2 | FIB_MOB_DENSE,

@@ -7,7 +7,10 @@
  * _one_wall, subtracted coefficient by coefficient in long double.  Long double
  * (64-bit mantissa) instead of the script's mpmath: the first node of the
  * first panel sits at kh ~ 5e-3, where the 4 x 4 system's condition is ~2e5,
- * leaving ~1e-14 relative, well inside the 1e-10 mu0 the rung needs. */
+ * leaving ~1e-14 relative, well inside the 1e-10 mu0 the rung needs.  The
+ * stresslet coupling (slit.h, P, Q, W) reuses the same systems with the
+ * stresslet's Faxen coefficient a^2/10 and the source-height derivative of the
+ * wall data (the force dipole), as slit_reference.py's stresslet_lag. */
 #include <gsl/gsl_math.h>
 #include <gsl/gsl_sf_bessel.h>
 #include <math.h>
@@ -56,16 +59,24 @@ static void gauss_legendre(int n, double *x, double *w) {
   }
 }
 
-/* The free Stokeslet with the source's Faxen operator (coefficient fa = a^2/6)
- * on a wall at offset s = z_wall - z0, eta = 1/pi: w = T, L, Z, X of
- * slit_reference.py's wall_data. */
-static void wall_data(ld k, ld s, ld fa, ld w[4]) {
+/* The free Stokeslet with the source's Faxen operator (coefficient fa: a^2/6
+ * for a force, a^2/10 for a stresslet) on a wall at offset s = z_wall - z0,
+ * eta = 1/pi: w = T, L, Z, X of slit_reference.py's wall_data; deriv = 1: their
+ * derivative in the source height z0 (= -d/ds; the force dipole). */
+static void wall_data(ld k, ld s, ld fa, int deriv, ld w[4]) {
   const ld eta = 1.0L / PI_L;
   ld d = fabsl(s), E = expl(-k * d), sg = s > 0 ? 1.0L : -1.0L;
-  w[0] = E / (2 * eta * k);
-  w[1] = (1 - k * d) * E / (4 * eta * k) + fa * k * E / (2 * eta);
-  w[2] = (1 + k * d) * E / (4 * eta * k) - fa * k * E / (2 * eta);
-  w[3] = -s * E / (4 * eta) + fa * k * sg * E / (2 * eta);
+  if (!deriv) {
+    w[0] = E / (2 * eta * k);
+    w[1] = (1 - k * d) * E / (4 * eta * k) + fa * k * E / (2 * eta);
+    w[2] = (1 + k * d) * E / (4 * eta * k) - fa * k * E / (2 * eta);
+    w[3] = -s * E / (4 * eta) + fa * k * sg * E / (2 * eta);
+    return;
+  }
+  w[0] = sg * E / (2 * eta);
+  w[1] = sg * (2 - k * d) * E / (4 * eta) + sg * fa * k * k * E / (2 * eta);
+  w[2] = sg * k * d * E / (4 * eta) - sg * fa * k * k * E / (2 * eta);
+  w[3] = (1 - k * d) * E / (4 * eta) + fa * k * k * E / (2 * eta);
 }
 
 /* The poloidal basis e^{-kz}, kz e^{-kz}, e^{-k(h-z)}, k(h-z) e^{-k(h-z)} and
@@ -114,13 +125,29 @@ static void solve4(ld M[4][4], ld r[2][4]) {
     }
 }
 
-static void source_coef(ld k, ld h, ld z0, ld fa, src_coef *c) {
+/* mode: SLIT_CORR = the slit's reflection minus both single-wall ones (the
+ * correction), SLIT_BOTTOM = the bottom wall's reflection alone (the oracle
+ * against lib/wall_kernels.h's closed forms). */
+enum { SLIT_CORR = 0, SLIT_BOTTOM = 1 };
+
+static void source_coef(ld k, ld h, ld z0, ld fa, int deriv, int mode, src_coef *c) {
   ld Wb[4], Wt[4];
-  wall_data(k, -z0, fa, Wb);
-  wall_data(k, h - z0, fa, Wt);
+  wall_data(k, -z0, fa, deriv, Wb);
+  wall_data(k, h - z0, fa, deriv, Wt);
   /* right-hand sides (w, w'/k at z = 0, h) cancelling the free field: z force, e force */
   ld rz[4] = {-Wb[2], -Wb[3], -Wt[2], -Wt[3]};
   ld re[4] = {-Wb[3], Wb[1], -Wt[3], Wt[1]};
+  if (mode == SLIT_BOTTOM) {
+    /* bottom alone: (A, B) = (w(0), w(0) + w'(0)/k) */
+    c->al = -Wb[0];
+    c->be = 0.0L;
+    c->cz[0] = rz[0];
+    c->cz[1] = rz[1] + rz[0];
+    c->ce[0] = re[0];
+    c->ce[1] = re[1] + re[0];
+    c->cz[2] = c->cz[3] = c->ce[2] = c->ce[3] = 0.0L;
+    return;
+  }
   /* transverse: the slit's [[1, E], [E, 1]] solve minus the one-wall -Tb, -Tt, in
    * the form without cancellation */
   ld E = expl(-k * h), det = -expm1l(-2 * k * h);
@@ -165,13 +192,30 @@ static void target_eval(const src_coef *c, ld B[4][4], ld eb, ld et, ld k, ld fa
   out[4] = w[0][0] + k2 * (w[0][2] - w[0][0]);        /* Z */
 }
 
-static void fourier(ld k, ld h, ld z, ld z0, ld fa, ld out[5]) {
+static void fourier(ld k, ld h, ld z, ld z0, ld fa_src, ld fa_tgt, int deriv, int mode, ld out[5]) {
   src_coef c;
   ld B[4][4];
-  source_coef(k, h, z0, fa, &c);
+  source_coef(k, h, z0, fa_src, deriv, mode, &c);
   basis(k, z, h, B);
-  target_eval(&c, B, expl(-k * z), expl(-k * (h - z)), k, fa, out);
+  target_eval(&c, B, expl(-k * z), expl(-k * (h - z)), k, fa_tgt, out);
 }
+
+/* The stresslet integrands at one node (before the Bessel factor and k dk/(2 pi)):
+ * P (J0), Q (J2), W (J1) of slit.h from the force dipole's (deriv = 1: T1, L1,
+ * Y1) and the point force's (X, Z) reflections, both with the source's Faxen
+ * a^2/10. */
+static void stresslet_integrands(ld k, ld h, ld z, ld z0, ld a, int mode, ld pqw[3]) {
+  ld F0[5], F1[5], fs = a * a / 10.0L, ft = a * a / 6.0L;
+  fourier(k, h, z, z0, fs, ft, 0, mode, F0);
+  fourier(k, h, z, z0, fs, ft, 1, mode, F1);
+  pqw[0] = 0.5L * (F1[0] + F1[1]) + 0.5L * k * F0[2];
+  pqw[1] = (F1[1] - F1[0]) + k * F0[2];
+  pqw[2] = k * F0[4] - F1[3];
+}
+
+/* -S_xz / E_xz for eta = 1/pi: S = (20/3) pi eta a^3 E (Batchelor 1970's rigid
+ * sphere), u_a = -S_bc d/dz0_c G_ab */
+static ld stresslet_scale(ld a) { return -(20.0L / 3.0L) * a * a * a; }
 
 static void bessel012(double x, double *j0, double *j1, double *j2) {
   *j0 = gsl_sf_bessel_J0(x);
@@ -193,7 +237,7 @@ int fib_slit_direct(double h, double a, double rho, double z, double z0, int nod
     for (int i = 0; i < nodes; i++) {
       double k = w * (p + 0.5 * (gx[i] + 1.0)), wk = 0.5 * w * gw[i], j0, j1, j2;
       ld F[5];
-      fourier(k, h, z, z0, fa, F);
+      fourier(k, h, z, z0, fa, fa, 0, SLIT_CORR, F);
       bessel012(k * rho, &j0, &j1, &j2);
       ld f = (ld)(wk * k) / (2 * PI_L);
       acc[0] += f * 0.5L * (F[0] + F[1]) * j0;
@@ -204,6 +248,30 @@ int fib_slit_direct(double h, double a, double rho, double z, double z0, int nod
     }
   /* units of mu0 = 1/(6 pi eta a), eta = 1/pi */
   for (int s = 0; s < 5; s++) S[s] = (double)(acc[s] * 6.0L * a);
+  return FIB_SUCCESS;
+}
+
+int fib_slit_direct_stresslet(double h, double a, double rho, double z, double z0, int nodes, double kfac,
+                              int bottom_only, double PQW[3]) {
+  if (!(h > 2 * a) || nodes < 2 || nodes > 32 || !(kfac > 0) || rho < 0) return FIB_EINVAL;
+  double gx[32], gw[32];
+  gauss_legendre(nodes, gx, gw);
+  double cr = bottom_only ? z + z0 : 2 * h - fabs(z - z0), w = bottom_only ? 1.0 / cr : 1.0 / h;
+  if (rho > 0 && M_PI / rho < w) w = M_PI / rho;
+  int npan = (int)ceil(kfac / cr / w);
+  ld acc[3] = {0, 0, 0};
+  for (int p = 0; p < npan; p++)
+    for (int i = 0; i < nodes; i++) {
+      double k = w * (p + 0.5 * (gx[i] + 1.0)), wk = 0.5 * w * gw[i], j0, j1, j2;
+      ld F[3];
+      stresslet_integrands(k, h, z, z0, a, bottom_only ? SLIT_BOTTOM : SLIT_CORR, F);
+      bessel012(k * rho, &j0, &j1, &j2);
+      ld f = (ld)(wk * k) / (2 * PI_L);
+      acc[0] += f * F[0] * j0;
+      acc[1] += f * F[1] * j2;
+      acc[2] += f * F[2] * j1;
+    }
+  for (int s = 0; s < 3; s++) PQW[s] = (double)(acc[s] * stresslet_scale(a));
   return FIB_SUCCESS;
 }
 
@@ -235,9 +303,16 @@ static void dct1_table(int n, double *cs) {
     for (int j = 0; j < n; j++) cs[k * n + j] = cos(M_PI * (double)j * (double)k / (double)(n - 1));
 }
 
+/* Per table scalar (slit.h order A, B, X, Z, P, Q, W): the Bessel order of its
+ * Hankel transform, its parity under the mirror (1: odd in (t_z, t_z0) jointly)
+ * and whether reciprocity makes it symmetric in (z, z0). */
+static const int ORDER[FIB_SLIT_NS] = {0, 2, 1, 0, 0, 2, 1};
+static const int ODD[FIB_SLIT_NS] = {0, 0, 1, 0, 1, 1, 0};
+static const int RECIP[FIB_SLIT_NS] = {1, 1, 0, 1, 0, 0, 0};
+
 int fib_slit_table_build(double h, double a, double *tab) {
-  if (!(h > 2 * a)) return FIB_EINVAL;
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS, NN = NODES_TABLE };
+  if (!(h > 2 * a) || !tab) return FIB_EINVAL;
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS, NN = NODES_TABLE, NS = FIB_SLIT_NS };
   double gx[NN], gw[NN];
   gauss_legendre(NN, gx, gw);
   /* one wavenumber grid for every (z, z0): the slowest decay 2h - |z - z0| >= h + 2a,
@@ -247,7 +322,7 @@ int fib_slit_table_build(double h, double a, double *tab) {
   int npan = (int)ceil(KFAC_TABLE / (h + 2 * a) / w);
   size_t nk = (size_t)npan * NN, nzz = (size_t)NZ * NZ;
   double *k = malloc(nk * sizeof *k), *J = malloc(3 * nk * sizeof *J);
-  double *F = malloc(4 * nzz * nk * sizeof *F);
+  double *F = malloc(NS * nzz * nk * sizeof *F);
   if (!k || !J || !F) {
     free(k);
     free(J);
@@ -256,26 +331,35 @@ int fib_slit_table_build(double h, double a, double *tab) {
   }
   double zn[NZ];
   for (int m = 0; m < NZ; m++) zn[m] = 0.5 * h + (0.5 * h - a) * cos(M_PI * m / (NZ - 1));
-  ld fa = (ld)a * a / 6.0L;
+  ld fa = (ld)a * a / 6.0L, fs = (ld)a * a / 10.0L;
   for (int p = 0; p < npan; p++)
     for (int i = 0; i < NN; i++) {
       size_t ik = (size_t)p * NN + (size_t)i;
-      double kk = w * (p + 0.5 * (gx[i] + 1.0)), f = 0.5 * w * gw[i] * kk / (2 * M_PI) * 6.0 * a;
-      k[ik] = kk;
-      src_coef c[NZ];
-      for (int n = 0; n < NZ; n++) source_coef(kk, h, zn[n], fa, &c[n]);
+      ld kk = w * (p + 0.5 * (gx[i] + 1.0)), wq = 0.5 * w * gw[i] * kk / (2 * PI_L);
+      ld f = wq * 6.0L * a, fst = wq * stresslet_scale(a);
+      k[ik] = (double)kk;
+      /* the sources: a point force (Faxen a^2/6), a stresslet's point force and
+       * force dipole (Faxen a^2/10) */
+      src_coef c[NZ], c0[NZ], c1[NZ];
+      for (int n = 0; n < NZ; n++) {
+        source_coef(kk, h, zn[n], fa, 0, SLIT_CORR, &c[n]);
+        source_coef(kk, h, zn[n], fs, 0, SLIT_CORR, &c0[n]);
+        source_coef(kk, h, zn[n], fs, 1, SLIT_CORR, &c1[n]);
+      }
       for (int m = 0; m < NZ; m++) {
-        ld B[4][4], eb = expl(-(ld)kk * zn[m]), et = expl(-(ld)kk * (h - zn[m]));
+        ld B[4][4], eb = expl(-kk * zn[m]), et = expl(-kk * (h - zn[m]));
         basis(kk, zn[m], h, B);
         for (int n = 0; n < NZ; n++) {
           if (m + n > NZ - 1) continue; /* the mirror fills it */
-          ld o[5];
+          ld o[5], o0[5], o1[5];
           target_eval(&c[n], B, eb, et, kk, fa, o);
+          target_eval(&c0[n], B, eb, et, kk, fa, o0);
+          target_eval(&c1[n], B, eb, et, kk, fa, o1);
           size_t mn = (size_t)m * NZ + (size_t)n;
-          F[(0 * nzz + mn) * nk + ik] = (double)(f * 0.5L * (o[0] + o[1]));
-          F[(1 * nzz + mn) * nk + ik] = (double)(f * (o[1] - o[0]));
-          F[(2 * nzz + mn) * nk + ik] = (double)(f * o[2]);
-          F[(3 * nzz + mn) * nk + ik] = (double)(f * o[4]);
+          double v[NS] = {(double)(f * 0.5L * (o[0] + o[1])), (double)(f * (o[1] - o[0])), (double)(f * o[2]),
+                          (double)(f * o[4]), (double)(fst * (0.5L * (o1[0] + o1[1]) + 0.5L * kk * o0[2])),
+                          (double)(fst * ((o1[1] - o1[0]) + kk * o0[2])), (double)(fst * (kk * o0[4] - o1[3]))};
+          for (int s = 0; s < NS; s++) F[((size_t)s * nzz + mn) * nk + ik] = v[s];
         }
       }
     }
@@ -291,11 +375,10 @@ int fib_slit_table_build(double h, double a, double *tab) {
       for (size_t ik = 0; ik < nk; ik++) bessel012(k[ik] * rho, &J[ik], &J[nk + ik], &J[2 * nk + ik]);
       for (int m = 0; m < NZ; m++)
         for (int n = 0; n < NZ - m; n++) {
-          static const int which[4] = {0, 2, 1, 0}; /* A: J0, B: J2, X: J1, Z: J0 */
           size_t mn = (size_t)m * NZ + (size_t)n;
-          for (int s = 0; s < 4; s++) {
-            if (s != FIB_SLIT_X && m > n) continue; /* reciprocity fills it */
-            const double *Fs = F + ((size_t)s * nzz + mn) * nk, *Js = J + (size_t)which[s] * nk;
+          for (int s = 0; s < NS; s++) {
+            if (RECIP[s] && m > n) continue; /* reciprocity fills it */
+            const double *Fs = F + ((size_t)s * nzz + mn) * nk, *Js = J + (size_t)ORDER[s] * nk;
             double acc[4] = {0, 0, 0, 0};
             size_t ik = 0;
             for (; ik + 4 <= nk; ik += 4)
@@ -305,13 +388,13 @@ int fib_slit_table_build(double h, double a, double *tab) {
           }
         }
       /* the rest of the (z, z0) grid: reciprocity (A, B, Z symmetric), then the
-       * mirror (node m <-> NZ - 1 - m; X changes sign) */
-      for (int s = 0; s < 4; s++) {
+       * mirror (node m <-> NZ - 1 - m; the odd scalars change sign) */
+      for (int s = 0; s < NS; s++) {
         double *v = C + (size_t)s * per_s + (size_t)p * per_p + (size_t)q * per_q;
-        if (s != FIB_SLIT_X)
+        if (RECIP[s])
           for (int m = 0; m < NZ; m++)
             for (int n = 0; n < m && m + n <= NZ - 1; n++) v[m * NZ + n] = v[n * NZ + m];
-        double sg = s == FIB_SLIT_X ? -1.0 : 1.0;
+        double sg = ODD[s] ? -1.0 : 1.0;
         for (int m = 0; m < NZ; m++)
           for (int n = NZ - m; n < NZ; n++) v[m * NZ + n] = sg * v[(NZ - 1 - m) * NZ + (NZ - 1 - n)];
       }
@@ -323,7 +406,7 @@ int fib_slit_table_build(double h, double a, double *tab) {
   double tmp[NR > NZ ? NR : NZ], csr[NR * NR], csz[NZ * NZ];
   dct1_table(NR, csr);
   dct1_table(NZ, csz);
-  for (int s = 0; s < 4; s++)
+  for (int s = 0; s < NS; s++)
     for (int p = 0; p < NP; p++) {
       double *blk = C + (size_t)s * per_s + (size_t)p * per_p;
       for (size_t mn = 0; mn < nzz; mn++) dct1(blk + mn, NR, per_q, csr, tmp);
@@ -332,11 +415,10 @@ int fib_slit_table_build(double h, double a, double *tab) {
         for (int m = 0; m < NZ; m++) dct1(blk + (size_t)q * per_q + (size_t)m * NZ, NZ, 1, csz, tmp);
         double *c = blk + (size_t)q * per_q;
         /* the mirror z -> h - z is t -> -t on both heights: T_m T_n picks (-1)^(m+n) */
-        int odd = s == FIB_SLIT_X;
         for (int m = 0; m < NZ; m++)
           for (int n = 0; n < NZ; n++)
-            if (((m + n) & 1) != odd) c[m * NZ + n] = 0.0;
-        if (!odd)
+            if (((m + n) & 1) != ODD[s]) c[m * NZ + n] = 0.0;
+        if (RECIP[s])
           for (int m = 0; m < NZ; m++)
             for (int n = m + 1; n < NZ; n++) c[m * NZ + n] = c[n * NZ + m] = 0.5 * (c[m * NZ + n] + c[n * NZ + m]);
       }
@@ -350,40 +432,48 @@ void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]) {
   cheb(t, FIB_SLIT_NZ, T);
 }
 
-void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]) {
+/* The plain evaluation of table scalar s at rho for height vectors Ti, Tj;
+ * *y (X only, else untouched) gets the swapped contraction -X(rho, zj, zi). */
+static double eval_one(const double *tab, int s, double rho, const double *Ti, const double *Tj, double *y) {
   enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
-  double h = tab[0], u = rho / h;
-  int p = (int)u;
-  if (p >= NP) p = NP - 1;
-  if (p < 0) p = 0;
+  double u = rho / tab[0];
+  int p = fib_slit_panel(tab, rho);
   double Tr[NR];
   cheb(2.0 * (u - p) - 1.0, NR, Tr);
   const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
-  static const int out[4] = {0, 1, 2, 4}; /* A, B, X, Z into S; Y from X's matrix */
-  for (int s = 0; s < 4; s++) {
-    const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
-    int odd = s == FIB_SLIT_X;
-    double D[NZ * NZ];
-    /* contract rho first (contiguous), then the two heights over the nonzero parity */
-    for (size_t mn = 0; mn < per_q; mn++) D[mn] = 0.0;
-    for (int q = 0; q < NR; q++) {
-      const double *cq = c + (size_t)q * per_q;
-      double t = Tr[q];
-      for (size_t mn = 0; mn < per_q; mn++) D[mn] += t * cq[mn];
-    }
-    double acc = 0.0, accy = 0.0;
-    for (int m = 0; m < NZ; m++) {
-      double row = 0.0, rowy = 0.0;
-      for (int n = (m + odd) & 1; n < NZ; n += 2) {
-        row += D[m * NZ + n] * Tj[n];
-        rowy += D[m * NZ + n] * Ti[n];
-      }
-      acc += Ti[m] * row;
-      accy += Tj[m] * rowy;
-    }
-    S[out[s]] = acc;
-    if (odd) S[3] = -accy; /* Y(rho, zi, zj) = -X(rho, zj, zi) */
+  const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+  int odd = ODD[s];
+  double D[NZ * NZ];
+  /* contract rho first (contiguous), then the two heights over the nonzero parity */
+  for (size_t mn = 0; mn < per_q; mn++) D[mn] = 0.0;
+  for (int q = 0; q < NR; q++) {
+    const double *cq = c + (size_t)q * per_q;
+    double t = Tr[q];
+    for (size_t mn = 0; mn < per_q; mn++) D[mn] += t * cq[mn];
   }
+  double acc = 0.0, accy = 0.0;
+  for (int m = 0; m < NZ; m++) {
+    double row = 0.0, rowy = 0.0;
+    for (int n = (m + odd) & 1; n < NZ; n += 2) {
+      row += D[m * NZ + n] * Tj[n];
+      rowy += D[m * NZ + n] * Ti[n];
+    }
+    acc += Ti[m] * row;
+    accy += Tj[m] * rowy;
+  }
+  if (y) *y = -accy;
+  return acc;
+}
+
+void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]) {
+  S[0] = eval_one(tab, FIB_SLIT_A, rho, Ti, Tj, NULL);
+  S[1] = eval_one(tab, FIB_SLIT_B, rho, Ti, Tj, NULL);
+  S[2] = eval_one(tab, FIB_SLIT_X, rho, Ti, Tj, &S[3]); /* Y(rho, zi, zj) = -X(rho, zj, zi) */
+  S[4] = eval_one(tab, FIB_SLIT_Z, rho, Ti, Tj, NULL);
+}
+
+void fib_slit_eval_stresslet(const double *tab, double rho, const double *Ti, const double *Tj, double PQW[3]) {
+  for (int s = 0; s < 3; s++) PQW[s] = eval_one(tab, FIB_SLIT_P + s, rho, Ti, Tj, NULL);
 }
 
 int fib_slit_panel(const double *tab, double rho) {
@@ -391,11 +481,11 @@ int fib_slit_panel(const double *tab, double rho) {
   return p >= FIB_SLIT_PANELS ? FIB_SLIT_PANELS - 1 : (p < 0 ? 0 : p);
 }
 
-void fib_slit_contract(const double *tab, int p, const double *Tj, double *W) {
+void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W) {
   enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
   const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
-  for (int s = 0; s < 4; s++) {
-    int odd = s == FIB_SLIT_X;
+  for (int s = s0; s < s1; s++) {
+    int odd = ODD[s];
     const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
     /* W[s][m][q]: q innermost, the pair loop's vector direction */
     for (int q = 0; q < NR; q++)
@@ -436,6 +526,24 @@ void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, c
 #pragma omp simd reduction(+ : acc)
   for (int k = 0; k < NW; k++) acc += Pj[k] * w[k];
   S[3] = -acc;
+}
+
+void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
+                                        double PQW[3]) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
+  double u = rho / tab[0];
+  int p = fib_slit_panel(tab, rho);
+  double Tr[NR], Pi[NW];
+  cheb(2.0 * (u - p) - 1.0, NR, Tr);
+  for (int m = 0; m < NZ; m++)
+    for (int q = 0; q < NR; q++) Pi[m * NR + q] = Ti[m] * Tr[q];
+  for (int s = 0; s < 3; s++) {
+    const double *w = Wj + (size_t)(FIB_SLIT_P + s) * NW;
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
+    PQW[s] = acc;
+  }
 }
 
 void fib_slit_block(const double S[5], const double e[2], double R[9]) {

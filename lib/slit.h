@@ -31,7 +31,8 @@
  * by Gauss-Legendre panels.  The subtraction leaves an integrand that decays
  * like e^{-k (2h - |z - z0|)}, so the range is [0, ~50/h].
  *
- * The table: Chebyshev-Lobatto interpolation, FIB_SLIT_NZ nodes in z and in z0
+ * The table (these four scalars and the stresslet's P, Q, W below):
+ * Chebyshev-Lobatto interpolation, FIB_SLIT_NZ nodes in z and in z0
  * over [a, h - a] and FIB_SLIT_NR nodes on each of FIB_SLIT_PANELS panels of
  * width h in rho, i.e. over [0, FIB_SLIT_RHO_MAX h].  Beyond that the exact
  * slit block is Hele-Shaw's to e^{-pi rho/h} (the slowest evanescent mode),
@@ -46,8 +47,12 @@
 #define FIB_SLIT_RHO_MAX ((double)FIB_SLIT_PANELS) /* table range, in units of h */
 
 /* The scalars of one table entry, in this order. */
-/* (in the table; fib_slit_eval returns A, B, X, Y, Z) */
-enum { FIB_SLIT_A = 0, FIB_SLIT_B = 1, FIB_SLIT_X = 2, FIB_SLIT_Z = 3, FIB_SLIT_NS = 4 };
+/* (in the table; fib_slit_eval returns A, B, X, Y, Z; P, Q, W: the stresslet
+ * coupling, fib_slit_direct_stresslet) */
+enum {
+  FIB_SLIT_A = 0, FIB_SLIT_B = 1, FIB_SLIT_X = 2, FIB_SLIT_Z = 3,
+  FIB_SLIT_P = 4, FIB_SLIT_Q = 5, FIB_SLIT_W = 6, FIB_SLIT_NS = 7
+};
 
 /* Doubles of a table (independent of h): a 4-double header (h, a, and the
  * table's rho range) and the coefficients
@@ -66,11 +71,11 @@ int fib_slit_direct(double h, double a, double rho, double z, double z0, int nod
 /* Fill tab[FIB_SLIT_TABLE_DOUBLES] (caller-owned) for channel width h > 2a
  * and bead radius a: the quadrature of fib_slit_direct on one wavenumber grid
  * shared by every table node (lib/slit.c, NODES_TABLE), then the Chebyshev coefficients, the
- * mirror parity imposed (A, B, Z even in (t_z, t_z0) jointly, X odd) and
- * A, B, Z symmetrised in (z, z0); only the quarter (A, B, Z) or half (X) of
- * the height grid that reciprocity and the mirror leave is integrated.
- * Allocates and frees its temporaries (4 NZ^2 + 4 doubles per wavenumber
- * node, ~700 nodes at h = 50: about 4.5 MB).  FIB_SUCCESS, FIB_EINVAL (h <= 2a), FIB_ENOMEM. */
+ * mirror parity imposed (A, B, Z, W even in (t_z, t_z0) jointly, X, P, Q odd)
+ * and A, B, Z symmetrised in (z, z0); only the quarter (A, B, Z) or half (X,
+ * P, Q, W) of the height grid that reciprocity and the mirror leave is
+ * integrated.  Allocates and frees its temporaries (7 NZ^2 + 4 doubles per
+ * wavenumber node, 680 nodes at h = 50: about 7.5 MB).  FIB_SUCCESS, FIB_EINVAL (h <= 2a), FIB_ENOMEM. */
 int fib_slit_table_build(double h, double a, double *tab);
 
 /* T[FIB_SLIT_NZ] = the Chebyshev polynomials T_m(t) at the table variable
@@ -93,9 +98,9 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
  * fib_slit_eval_contracted: S[5] as fib_slit_eval for rho in the panel of
  * Wi and Wj, the contractions of the target's and the source's vectors Ti, Tj
  * (Wi gives Y). */
-#define FIB_SLIT_W_DOUBLES (4 * FIB_SLIT_NR * FIB_SLIT_NZ)
+#define FIB_SLIT_W_DOUBLES (FIB_SLIT_NS * FIB_SLIT_NR * FIB_SLIT_NZ)
 int fib_slit_panel(const double *tab, double rho);
-void fib_slit_contract(const double *tab, int p, const double *Tj, double *W);
+void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W);
 void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
                               const double *Wi, const double *Wj, double S[5]);
 
@@ -103,5 +108,31 @@ void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, c
  * S[5] = A, B, X, Y, Z and the in-plane unit direction e[2] (target minus
  * source; the zero vector at rho = 0), slit.h's decomposition. */
 void fib_slit_block(const double S[5], const double e[2], double R[9]);
+
+/* ---- the stresslet coupling (the ambient term) ----
+ * The velocity of free bead i (target) from the reflection of the stresslet
+ * S = (20/3) pi eta a^3 E_j of torque-free bead j (source) in a strain of the
+ * unidirectional form E_j = Exz (x^z^ + z^x^), Faxen a^2/10 at the source and
+ * a^2/6 at the target (Swan & Brady 2007's M^US at RPY level; slit_reference.py's
+ * stresslet_lag at rho = 0), u_a = -S_bc d/dz0_c G_ab, as
+ *     dU_x = Exz [P - Q (e_x^2 - 1/2)],  dU_y = -Exz Q e_x e_y,  dU_z = Exz W e_x
+ * (lengths as above; dU in rate x length) with, from the Fourier scalars of the
+ * point force (X, Z) and of the force dipole d/dz0 (T1, L1, Y1),
+ *     P = c int k dk/(2 pi) [(T1 + L1)/2 + k X/2] J0,  Q = c int [(L1 - T1) + k X] J2,
+ *     W = c int [k Z - Y1] J1,  c = -(20/3) pi eta a^3
+ * (the angular mean of e_a e_x e^{i k.rho} gives J0 delta/2 - J2 (e_a e_x - delta/2);
+ * d/dx0 = -i k_x on the source).  The mirror makes P, Q odd and W even in
+ * (t_z, t_z0) jointly; no reciprocity relates (z, z0) and (z0, z).
+ * fib_slit_direct_stresslet: PQW[3] = P, Q, W of the correction (bottom_only = 0:
+ * slit minus both single-wall images) or of the bottom wall's reflection alone
+ * (bottom_only = 1, the oracle against lib/wall_kernels.h; panels then on the
+ * decay z + z0); same contract as fib_slit_direct.  fib_slit_eval_stresslet and
+ * fib_slit_eval_stresslet_contracted: the table's P, Q, W as fib_slit_eval and
+ * fib_slit_eval_contracted (Wj the source's contraction of slots 4..7). */
+int fib_slit_direct_stresslet(double h, double a, double rho, double z, double z0, int nodes, double kfac,
+                              int bottom_only, double PQW[3]);
+void fib_slit_eval_stresslet(const double *tab, double rho, const double *Ti, const double *Tj, double PQW[3]);
+void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
+                                        double PQW[3]);
 
 #endif

@@ -91,7 +91,7 @@ int main(int argc, char **argv) {
     for (size_t c = 0; c < nN; c++) {
       size_t n = Ns[c];
       if (strcmp(T->name, "lub") == 0 && n > 400) continue; /* dense O(N^3) solve */
-      /* ~0.6 us a pair (its table contractions): 2.5 s an evaluation at 2000 */
+      /* ~1 us a pair (its table contractions, mobility and stresslet): ~4 s an evaluation at 2000 */
       if (strcmp(T->name, "rpy-slit") == 0 && n > 400) continue;
       bench_case bc;
       if (case_alloc(&bc, T, n, &flow)) return 1;

@@ -16,6 +16,9 @@
  *   - positive definiteness (Cholesky) where rpy-wall2 loses it: rows of beads
  *     along both walls and straight midplane fibers (doc/accuracy.md, narrow
  *     channels);
+ *   - the stresslet coupling (the ambient term): the one-wall route against the
+ *     closed-form Blake stresslet image, the fixtures' 59 shear lags, the rung's
+ *     pass against the direct quadrature, Hele-Shaw's far field;
  *   - what the rung accepts.
  * Units: a = 1/2, eta = 1/pi, mu0 = 1/3 (doc/model.md 1). */
 #include <lapacke.h>
@@ -47,17 +50,24 @@ static void dense(fib_mobility *m, const double *r, size_t n, double *M) {
 /* ---- the fixtures ---- */
 #define NSELF_MAX 80
 #define NPAIR_MAX 16
-static double selfs[NSELF_MAX][4], pairs[NPAIR_MAX][16];
-static int nself, npair;
+static double selfs[NSELF_MAX][4], pairs[NPAIR_MAX][16], lags[NSELF_MAX][3];
+static int nself, npair, nlag;
 
 static void read_fixtures(void) {
   FILE *f = fopen("tests/data/slit_reference.txt", "r");
   ck_assert_msg(f != NULL, "tests/data/slit_reference.txt (run from the source tree)");
   char line[2048];
-  nself = npair = 0;
+  nself = npair = nlag = 0;
   while (fgets(line, sizeof line, f)) {
-    if (line[0] == '#' || line[0] == '\n' || strncmp(line, "lag", 3) == 0) continue;
+    if (line[0] == '#' || line[0] == '\n') continue;
     char *p = line;
+    if (strncmp(line, "lag", 3) == 0) {
+      ck_assert(nlag < NSELF_MAX);
+      p += 3;
+      for (int i = 0; i < 3; i++) lags[nlag][i] = strtod(p, &p);
+      nlag++;
+      continue;
+    }
     if (strncmp(line, "pair", 4) == 0) {
       ck_assert(npair < NPAIR_MAX);
       p += 4;
@@ -72,6 +82,7 @@ static void read_fixtures(void) {
   fclose(f);
   ck_assert_int_eq(nself, 59);
   ck_assert_int_eq(npair, 7);
+  ck_assert_int_eq(nlag, 59);
 }
 
 /* The exact block / mu0 by the direct quadrature plus the real-space parts:
@@ -186,7 +197,7 @@ START_TEST(test_table_vs_direct) {
   ck_assert_ptr_nonnull(tab);
   unsigned long long seed = 77;
   for (size_t ih = 0; ih < sizeof hs / sizeof hs[0]; ih++) {
-    double h = hs[ih], worst = 0.0;
+    double h = hs[ih], worst = 0.0, worst_s = 0.0;
     ck_assert_int_eq(fib_slit_table_build(h, a, tab), FIB_SUCCESS);
     for (int it = 0; it < 300; it++) {
       double z = a + (h - 2 * a) * fib_test_uniform(&seed), z0 = a + (h - 2 * a) * fib_test_uniform(&seed);
@@ -198,7 +209,12 @@ START_TEST(test_table_vs_direct) {
       fib_slit_cheb_z(tab, z0, Tj);
       fib_slit_eval(tab, rho, Ti, Tj, It);
       for (int s = 0; s < 5; s++) worst = fmax(worst, fabs(It[s] - S[s]));
+      double P[3], Pt[3];
+      ck_assert_int_eq(fib_slit_direct_stresslet(h, a, rho, z, z0, 24, 80.0, 0, P), FIB_SUCCESS);
+      fib_slit_eval_stresslet(tab, rho, Ti, Tj, Pt);
+      for (int s = 0; s < 3; s++) worst_s = fmax(worst_s, fabs(Pt[s] - P[s]));
     }
+    ck_assert_msg(worst_s < 1e-9, "h = %g: stresslet table vs direct %.3g", h, worst_s);
     ck_assert_msg(worst < 1e-9, "h = %g: table vs direct %.3g mu0", h, worst);
   }
   free(tab);
@@ -249,6 +265,147 @@ START_TEST(test_pass_vs_eval) {
   ck_assert_msg(worst < 1e-14, "pass vs fib_slit_eval: %.3g mu0", worst);
   free(Ms);
   free(Mw);
+  free(tab);
+}
+END_TEST
+
+/* Oracle: the stresslet coupling's Fourier route (lib/slit.h, P, Q, W) for the
+ * bottom wall alone against the closed-form Rotne-Prager-Blake stresslet image
+ * of lib/wall_kernels.h (scripts/derive/wall_kernels.py's sympy derivation): the
+ * same derivation as the slit correction but for one wall, so it checks its
+ * angular structure and signs, self and pairs, to 1e-12 (rate x length). */
+START_TEST(test_stresslet_one_wall) {
+  unsigned long long seed = 21;
+  const double h = 50.0, E[9] = {0, 0, 1, 0, 0, 0, 1, 0, 0};
+  double worst = 0.0;
+  for (int it = 0; it < 40; it++) {
+    double xi[3] = {0, 0, a + 6.0 * fib_test_uniform(&seed)}, xj[3];
+    double rho = it < 8 ? 0.0 : 10.0 * fib_test_uniform(&seed), ph = 6.283185307179586 * fib_test_uniform(&seed);
+    xi[0] = rho * cos(ph);
+    xi[1] = rho * sin(ph);
+    xj[0] = xj[1] = 0.0;
+    xj[2] = it < 4 ? xi[2] : a + 6.0 * fib_test_uniform(&seed);
+    double P[3], dU[3], e[2] = {rho > 0 ? cos(ph) : 0.0, rho > 0 ? sin(ph) : 0.0};
+    ck_assert_int_eq(fib_slit_direct_stresslet(h, a, rho, xi[2], xj[2], 24, 80.0, 1, P), FIB_SUCCESS);
+    fib_wall_stresslet(xi, xj, E, a, dU);
+    double got[3] = {P[0] - P[1] * (e[0] * e[0] - 0.5), -P[1] * e[0] * e[1], P[2] * e[0]};
+    for (int p = 0; p < 3; p++) worst = fmax(worst, fabs(got[p] - dU[p]));
+  }
+  ck_assert_msg(worst < 1e-12, "one-wall stresslet image: Fourier vs closed form %.3g", worst);
+}
+END_TEST
+
+/* Oracle: slit_reference.py's lags of a free force-free bead in simple shear
+ * (the fixtures' 59 lag lines; issue 16: -0.042834 at h = 3, z = 2a; -0.037296
+ * at 5, 2.5a; -0.010401 at 10, 5a): the rung's ambient velocity minus v0
+ * (Faxen vanishes in a linear flow), to 1e-9 (units gdot a). */
+START_TEST(test_stresslet_lags) {
+  read_fixtures();
+  double worst = 0.0, hm = -1.0;
+  fib_mobility *m = NULL;
+  for (int k = 0; k < nlag; k++) {
+    double h = lags[k][0], z = lags[k][1];
+    if (h != hm) {
+      fib_mobility_free(m);
+      fib_flow sh = {&fib_flow_shear, 0.0, 1.0, h};
+      m = fib_mobility_alloc(fib_mobility_lookup("rpy-slit"), 1, 2, h, &sh);
+      ck_assert_ptr_nonnull(m);
+      hm = h;
+    }
+    double r[3] = {0.4, 0.1, z}, U[3], v0[3];
+    ck_assert_int_eq(fib_mobility_ambient(m, r, U), FIB_SUCCESS);
+    fib_flow_eval(&m->flow, r, v0, NULL, NULL);
+    worst = fmax(worst, fabs((U[0] - v0[0]) / a - lags[k][2]));
+    ck_assert_double_eq_tol(U[1], 0.0, 1e-15);
+    ck_assert_double_eq_tol(U[2], 0.0, 1e-15);
+    if ((h == 3.0 && z == 1.0) || (h == 5.0 && z == 1.25) || (h == 10.0 && z == 2.5)) {
+      double want = h == 3.0 ? -0.042834 : h == 5.0 ? -0.037296 : -0.010401;
+      ck_assert_msg(fabs((U[0] - v0[0]) / a - want) < 5e-7, "h = %g z = %g: %.7f", h, z, (U[0] - v0[0]) / a);
+    }
+  }
+  fib_mobility_free(m);
+  ck_assert_msg(worst < 1e-9, "lags: largest |diff| %.3g", worst);
+}
+END_TEST
+
+/* Oracle: the rung's stresslet pass against the direct quadrature: for pairs
+ * of beads in shear at h = 4 (inside the table), the ambient term of rpy-slit
+ * minus rpy-wall2's is the correction P, Q, W of fib_slit_direct_stresslet,
+ * both directions of each pair, to 1e-9 (the source's strain Exz = gdot/2). */
+START_TEST(test_stresslet_pass_vs_direct) {
+  const double h = 4.0;
+  fib_flow sh = {&fib_flow_shear, 0.0, 1.0, h};
+  fib_mobility *s = fib_mobility_alloc(fib_mobility_lookup("rpy-slit"), 2, 2, h, &sh);
+  fib_mobility *w = fib_mobility_alloc(fib_mobility_lookup("rpy-wall2"), 2, 2, h, &sh);
+  ck_assert(s && w);
+  unsigned long long seed = 5;
+  double worst = 0.0;
+  for (int it = 0; it < 12; it++) {
+    double rho = 1.2 + 20.0 * fib_test_uniform(&seed), ph = 6.283185307179586 * fib_test_uniform(&seed);
+    double r[6] = {rho * cos(ph), rho * sin(ph), a + (h - 2 * a) * fib_test_uniform(&seed), 0, 0,
+                   a + (h - 2 * a) * fib_test_uniform(&seed)};
+    double Us[6], Uw[6];
+    ck_assert_int_eq(fib_mobility_ambient(s, r, Us), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_ambient(w, r, Uw), FIB_SUCCESS);
+    for (int i = 0; i < 2; i++) {
+      int j = 1 - i;
+      double e[2] = {(r[3 * i] - r[3 * j]) / rho, (r[3 * i + 1] - r[3 * j + 1]) / rho}, P[3], Pself[3];
+      ck_assert_int_eq(fib_slit_direct_stresslet(h, a, rho, r[3 * i + 2], r[3 * j + 2], 16, 60.0, 0, P), FIB_SUCCESS);
+      ck_assert_int_eq(fib_slit_direct_stresslet(h, a, 0.0, r[3 * i + 2], r[3 * i + 2], 16, 60.0, 0, Pself),
+                       FIB_SUCCESS);
+      double want[3] = {0.5 * (P[0] - P[1] * (e[0] * e[0] - 0.5) + Pself[0]), -0.5 * P[1] * e[0] * e[1],
+                        0.5 * P[2] * e[0]};
+      for (int p = 0; p < 3; p++) worst = fmax(worst, fabs(Us[3 * i + p] - Uw[3 * i + p] - want[p]));
+    }
+  }
+  ck_assert_msg(worst < 1e-9, "stresslet pass vs direct %.3g", worst);
+  fib_mobility_free(s);
+  fib_mobility_free(w);
+}
+END_TEST
+
+/* Oracle: the exact slit's stresslet far field is Hele-Shaw's d/dz0,
+ *   dU_a = -(20/3) pi eta a^3 Exz 3 w_i (h - 2 z_j)(2 e_a e_x - delta_ax)/(2 pi eta h^3 rho^2),
+ * checked on the table at rho = 6h (1e-5 of its scale: the evanescent modes), and
+ * the rung's ambient term is continuous across its switch to it at rho = 8h. */
+START_TEST(test_stresslet_far_field) {
+  static const double cases[][3] = {{3.0, 1.0, 1.7}, {6.0, 3.0, 1.2}, {10.0, 2.0, 7.5}};
+  double *tab = malloc(FIB_SLIT_TABLE_DOUBLES * sizeof *tab);
+  ck_assert_ptr_nonnull(tab);
+  for (int k = 0; k < 3; k++) {
+    double h = cases[k][0], zi = cases[k][1], zj = cases[k][2], ph = 0.6, e[2] = {cos(ph), sin(ph)};
+    ck_assert_int_eq(fib_slit_table_build(h, a, tab), FIB_SUCCESS);
+    double rho = 6 * h, Ti[FIB_SLIT_NZ], Tj[FIB_SLIT_NZ], P[3];
+    fib_slit_cheb_z(tab, zi, Ti);
+    fib_slit_cheb_z(tab, zj, Tj);
+    fib_slit_eval_stresslet(tab, rho, Ti, Tj, P);
+    /* exact = free pair + superposed images + correction */
+    double xi[3] = {rho * e[0], rho * e[1], zi}, xj[3] = {0, 0, zj}, E[9] = {0, 0, 1, 0, 0, 0, 1, 0, 0};
+    double Ub[3], Ut[3], Uf[3], d[3] = {xi[0], xi[1], zi - zj}, r = sqrt(rho * rho + d[2] * d[2]), al, be;
+    double nn[3] = {d[0] / r, d[1] / r, d[2] / r};
+    fib_rpy_stresslet(r, a, &al, &be);
+    fib_rpy_stresslet_apply(al, be, nn, E, Uf);
+    fib_wall_stresslet(xi, xj, E, a, Ub);
+    fib_wall_stresslet_top(xi, xj, E, a, h, Ut);
+    double got[3] = {P[0] - P[1] * (e[0] * e[0] - 0.5), -P[1] * e[0] * e[1], P[2] * e[0]};
+    double wi = zi * (h - zi) - a * a / 3, c = -(20.0 / 3.0) * a * a * a * 3 * wi * (h - 2 * zj) / (2 * h * h * h * rho * rho);
+    double hs[3] = {c * (2 * e[0] * e[0] - 1), c * 2 * e[0] * e[1], 0.0}, worst = 0.0;
+    for (int p = 0; p < 3; p++) worst = fmax(worst, fabs(Uf[p] + Ub[p] + Ut[p] + got[p] - hs[p]));
+    ck_assert_msg(worst < 1e-5 * fabs(c), "h = %g: stresslet Hele-Shaw at 6h: %.3g of %.3g", h, worst, fabs(c));
+    /* the rung across rho = 8h */
+    fib_flow sh = {&fib_flow_shear, 0.0, 1.0, h};
+    fib_mobility *m = fib_mobility_alloc(fib_mobility_lookup("rpy-slit"), 2, 2, h, &sh);
+    ck_assert_ptr_nonnull(m);
+    double U[2][6], s8 = FIB_SLIT_RHO_MAX * h;
+    for (int q = 0; q < 2; q++) {
+      double f = q ? 1 + 1e-12 : 1 - 1e-12, rr[6] = {s8 * f * e[0], s8 * f * e[1], zi, 0, 0, zj};
+      ck_assert_int_eq(fib_mobility_ambient(m, rr, U[q]), FIB_SUCCESS);
+    }
+    double jump = 0.0;
+    for (int p = 0; p < 6; p++) jump = fmax(jump, fabs(U[0][p] - U[1][p]));
+    ck_assert_msg(jump < 1e-10, "h = %g: ambient jump at rho = 8h %.3g", h, jump);
+    fib_mobility_free(m);
+  }
   free(tab);
 }
 END_TEST
@@ -453,6 +610,10 @@ static Suite *rpy_slit_suite(void) {
   tcase_add_test(tc, test_issue_table);
   tcase_add_test(tc, test_table_vs_direct);
   tcase_add_test(tc, test_pass_vs_eval);
+  tcase_add_test(tc, test_stresslet_one_wall);
+  tcase_add_test(tc, test_stresslet_lags);
+  tcase_add_test(tc, test_stresslet_far_field);
+  tcase_add_test(tc, test_stresslet_pass_vs_direct);
   tcase_add_test(tc, test_reciprocity_mirror);
   tcase_add_test(tc, test_receding_walls);
   tcase_add_test(tc, test_hele_shaw);
