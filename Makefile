@@ -73,8 +73,8 @@ ISA_VARIANTS := avx2 avx512
 ISA_FLAGS_avx2   := -mavx2 -mfma -ffp-contract=fast -fschedule-insns -fsched-pressure -DFIB_ISA_AVX2
 ISA_FLAGS_avx512 := -mavx512f -mavx512dq -mavx512vl -mfma -mprefer-vector-width=512 \
   -ffp-contract=fast -DFIB_ISA_AVX512
-LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/pair_kernels_%.o)
-PIC_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/pic/lib/pair_kernels_%.o)
+LIB_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/lib/pair_kernels_%.o) $(ISA_VARIANTS:%=$(BUILD)/lib/slit_kernels_%.o)
+PIC_OBJ  += $(ISA_VARIANTS:%=$(BUILD)/pic/lib/pair_kernels_%.o) $(ISA_VARIANTS:%=$(BUILD)/pic/lib/slit_kernels_%.o)
 # Vectorised loops: `omp simd` pragmas, sqrt without errno.
 KERNEL_FLAGS := -fopenmp-simd -fno-math-errno
 DRV_OBJ  := $(DRV_COMMON:%.c=$(BUILD)/%.o)
@@ -120,6 +120,16 @@ $(BUILD)/pic/%.o: %.c $(BUILD)/flags
 	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) -fPIC -MMD -MP -c $< -o $@
 
 $(BUILD)/lib/pair_kernels.o $(BUILD)/pic/lib/pair_kernels.o: ALL_CFLAGS += $(KERNEL_FLAGS)
+$(BUILD)/lib/slit_kernels.o $(BUILD)/pic/lib/slit_kernels.o: ALL_CFLAGS += $(KERNEL_FLAGS)
+
+# lib/slit_kernels.c (the rpy-slit pass's loops) per instruction set, as pair_kernels.
+$(BUILD)/lib/slit_kernels_%.o: lib/slit_kernels.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -MMD -MP -c $< -o $@
+
+$(BUILD)/pic/lib/slit_kernels_%.o: lib/slit_kernels.c $(BUILD)/flags
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CPPFLAGS) $(ALL_CFLAGS) $(KERNEL_FLAGS) $(ISA_FLAGS_$*) -fPIC -MMD -MP -c $< -o $@
 
 $(BUILD)/lib/pair_kernels_%.o: lib/pair_kernels.c $(BUILD)/flags
 	@mkdir -p $(dir $@)

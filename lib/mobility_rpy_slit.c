@@ -20,35 +20,45 @@
  * The ambient term is rpy-wall2's (v0 + Faxen + the stresslet coupling with
  * superposed single-wall images) plus the same kind of correction for the
  * stresslet coupling (lib/slit.h, P, Q, W) of each bead's Exz strain.
- * The R pass is a serial O(n^2) loop (run.threads splits only the fused passes). */
+ * The R passes go row by row (rows split over the instance's threads like the
+ * fused passes, lib/pair_dispatch.c) and, within a row, table panel by panel:
+ * the table contracted once with the row bead's height, then the row's pairs of
+ * that panel in chunks of FIB_SLIT_CHUNK (lib/slit.h, fib_slit_kernels). */
 #include <math.h>
+#include <omp.h>
+#include <string.h>
 #include "fib_mobility.h"
 #include "fib_status.h"
 #include "mobility_internal.h"
+#include "pair_dispatch.h"
 #include "rpy_kernels.h"
 #include "slit.h"
 #include "wall_kernels.h"
 
-/* Workspace: [rpy-wall2's][table FIB_SLIT_TABLE_DOUBLES][xt 3n][b n][Tz NZ n]
- * [W FIB_SLIT_W_DOUBLES n][exz n] (14 KB a bead: each bead's source contraction
- * for the panel being processed). */
+/* Workspace: [rpy-wall2's][table FIB_SLIT_TABLE_DOUBLES][its transposed half
+ * FIB_SLIT_TDOUBLES][xt 3n][b n][Tz NZ n][exz n]; the per-row contractions
+ * live on the stack (12 KB), the other threads' sums in m->tbuf. */
+#define SLIT_FIXED (FIB_SLIT_TABLE_DOUBLES + FIB_SLIT_TDOUBLES)
 static size_t work_size(size_t n) {
-  return fib_wall_work_size(n) +
-         (FIB_SLIT_TABLE_DOUBLES + (5 + FIB_SLIT_NZ + FIB_SLIT_W_DOUBLES) * n) * sizeof(double);
+  return fib_wall_work_size(n) + (SLIT_FIXED + (5 + FIB_SLIT_NZ) * n) * sizeof(double);
 }
 
-typedef struct slit_view { double *tab, *xt, *b, *Tz, *W, *exz; } slit_view;
+typedef struct slit_view { double *tab, *tabT, *xt, *b, *Tz, *exz; } slit_view;
 
 static slit_view view(const fib_mobility *m) {
   double *w = (double *)(void *)((char *)m->work + fib_wall_work_size(m->n));
   size_t n = m->n;
-  slit_view v = {w, w + FIB_SLIT_TABLE_DOUBLES, w + FIB_SLIT_TABLE_DOUBLES + 3 * n,
-                 w + FIB_SLIT_TABLE_DOUBLES + 4 * n, w + FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ) * n,
-                 w + FIB_SLIT_TABLE_DOUBLES + (4 + FIB_SLIT_NZ + FIB_SLIT_W_DOUBLES) * n};
+  slit_view v = {w,          w + FIB_SLIT_TABLE_DOUBLES,          w + SLIT_FIXED, w + SLIT_FIXED + 3 * n,
+                 w + SLIT_FIXED + 4 * n, w + SLIT_FIXED + (4 + FIB_SLIT_NZ) * n};
   return v;
 }
 
-static int init(fib_mobility *m) { return fib_slit_table_build(m->h, m->a, view(m).tab); }
+static int init(fib_mobility *m) {
+  slit_view v = view(m);
+  int st = fib_slit_table_build(m->h, m->a, v.tab);
+  if (st == FIB_SUCCESS) fib_slit_transpose(v.tab, v.tabT);
+  return st;
+}
 
 static int accepts(const fib_scene *s, char *msg, size_t len) {
   if (s->walls != 2)
@@ -125,40 +135,121 @@ static void add_block(size_t n, size_t i, size_t j, double c, const double R[9],
     for (int p = 0; p < 3; p++) U[3 * j + p] += c * (R[p] * Fi[0] + R[3 + p] * Fi[1] + R[6 + p] * Fi[2]);
 }
 
-/* The R pass over every pair i <= j (self terms included), damping b_i b_j
- * folded into each block: table panel by table panel, each bead's source
- * contraction made once per panel in use, then the pairs beyond the table. */
-static void slit_pass(const fib_mobility *m, const slit_view *v, const double *F, double *U, double *M) {
+/* The panels of row i's pairs (j >= i) inside the table (bit p) and, in *far,
+ * whether any pair lies beyond it. */
+static unsigned row_panels(const slit_view *v, size_t n, size_t i, int *far) {
+  double rmax = v->tab[2], e[2];
+  unsigned used = 0;
+  *far = 0;
+  for (size_t j = i; j < n; j++) {
+    double rho = separation(v, i, j, e);
+    if (rho < rmax) used |= 1u << fib_slit_panel(v->tab, rho);
+    else *far = 1;
+  }
+  return used;
+}
+
+/* One chunk of row i's pairs in panel p: the bead index, rho and the height
+ * vector of each lane. */
+typedef struct chunk {
+  size_t j[FIB_SLIT_CHUNK];
+  double rho[FIB_SLIT_CHUNK], T[FIB_SLIT_NZ * FIB_SLIT_CHUNK];
+  int len;
+} chunk;
+
+static void chunk_reset(chunk *ch) { ch->len = 0; }
+
+static void chunk_push(chunk *ch, const slit_view *v, size_t j, double rho) {
+  int l = ch->len++;
+  ch->j[l] = j;
+  ch->rho[l] = rho;
+  for (int k = 0; k < FIB_SLIT_NZ; k++) ch->T[l * FIB_SLIT_NZ + k] = v->Tz[FIB_SLIT_NZ * j + (size_t)k];
+}
+
+enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR, L = FIB_SLIT_CHUNK };
+
+/* Row i of the R pass (pairs j >= i, self term included, damping b_i b_j
+ * folded into each block) into U (matrix-free) or M (dense). */
+static void mob_flush(const fib_mobility *m, const slit_view *v, size_t i, int p, const double *V, chunk *ch,
+                      const double *F, double *U, double *M) {
+  double out[5 * L], e[2], R[9], mu = 1.0 / (6.0 * m->a);
+  fib_slit_kernels_current()->chunk(v->tab[0], p, 5, V, ch->len, ch->rho, ch->T, out);
+  for (int l = 0; l < ch->len; l++) {
+    size_t j = ch->j[l];
+    /* Y(zi, zj) = -X(zj, zi): slot 3 is X with the row as the source */
+    double S[5] = {out[l], out[L + l], out[2 * L + l], -out[3 * L + l], out[4 * L + l]};
+    separation(v, i, j, e);
+    fib_slit_block(S, e, R);
+    add_block(m->n, i, j, mu * v->b[i] * v->b[j], R, F, U, M);
+  }
+  chunk_reset(ch);
+}
+
+static void mob_row(const fib_mobility *m, const slit_view *v, size_t i, const double *F, double *U, double *M) {
   size_t n = m->n;
-  double mu = 1.0 / (6.0 * m->a), rmax = v->tab[2], e[2], R[9], S[5];
-  unsigned used = 0, far = 0;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i; j < n; j++) {
-      double rho = separation(v, i, j, e);
-      if (rho < rmax) used |= 1u << fib_slit_panel(v->tab, rho);
-      else far = 1;
-    }
+  if (v->b[i] == 0.0) return; /* every block of the row is damped away */
+  int far;
+  unsigned used = row_panels(v, n, i, &far);
+  double rmax = v->tab[2], e[2], R[9], V[5 * NW], mu = 1.0 / (6.0 * m->a);
+  const double *Ti = v->Tz + FIB_SLIT_NZ * i;
+  const fib_slit_kernels *k = fib_slit_kernels_current();
+  chunk ch;
   for (int p = 0; p < FIB_SLIT_PANELS; p++) {
     if (!(used & (1u << p))) continue;
-    for (size_t j = 0; j < n; j++) fib_slit_contract(v->tab, p, 0, 4, v->Tz + FIB_SLIT_NZ * j, v->W + FIB_SLIT_W_DOUBLES * j);
-    for (size_t i = 0; i < n; i++)
-      for (size_t j = i; j < n; j++) {
-        double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
-        if (c == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
-        fib_slit_eval_contracted(v->tab, rho, v->Tz + FIB_SLIT_NZ * i, v->Tz + FIB_SLIT_NZ * j,
-                                 v->W + FIB_SLIT_W_DOUBLES * i, v->W + FIB_SLIT_W_DOUBLES * j, S);
-        fib_slit_block(S, e, R);
-        add_block(n, i, j, c, R, F, U, M);
-      }
+    /* the row as the target for A, B, X, Z (slots 0, 1, 2, 4), as the source
+     * for Y (slot 3) */
+    static const int sc[5] = {FIB_SLIT_A, FIB_SLIT_B, FIB_SLIT_X, FIB_SLIT_X, FIB_SLIT_Z};
+    for (int s = 0; s < 5; s++) k->contract(fib_slit_coeffs(v->tab, v->tabT, sc[s], p, s == 3), Ti, V + (size_t)s * NW);
+    chunk_reset(&ch);
+    for (size_t j = i; j < n; j++) {
+      double rho = separation(v, i, j, e);
+      if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
+      chunk_push(&ch, v, j, rho);
+      if (ch.len == L) mob_flush(m, v, i, p, V, &ch, F, U, M);
+    }
+    if (ch.len) mob_flush(m, v, i, p, V, &ch, F, U, M);
   }
   if (!far) return;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i + 1; j < n; j++) {
-      double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
-      if (c == 0.0 || rho < rmax) continue;
-      far_block(m, v, i, j, rho, e, R);
-      add_block(n, i, j, c, R, F, U, M);
-    }
+  for (size_t j = i + 1; j < n; j++) {
+    double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
+    if (c == 0.0 || rho < rmax) continue;
+    far_block(m, v, i, j, rho, e, R);
+    add_block(n, i, j, c, R, F, U, M);
+  }
+}
+
+/* Thread t's output for the matrix-free passes: U itself for t = 0, else its
+ * zeroed block of m->tbuf (3n of its 3 FIB_SOA_STRIDE(n) doubles). */
+static double *thread_out(const fib_mobility *m, int t, double *U) {
+  if (!U || t == 0) return U;
+  double *b = m->tbuf + (size_t)(t - 1) * 3 * FIB_SOA_STRIDE(m->n);
+  memset(b, 0, 3 * m->n * sizeof *b);
+  return b;
+}
+
+/* The other threads' sums into U in thread order: the result depends on the
+ * thread count by rounding only. */
+static void thread_reduce(const fib_mobility *m, double *U) {
+  for (int t = 1; t < m->threads; t++) {
+    const double *b = m->tbuf + (size_t)(t - 1) * 3 * FIB_SOA_STRIDE(m->n);
+    for (size_t k = 0; k < 3 * m->n; k++) U[k] += b[k];
+  }
+}
+
+/* The R pass over every pair i <= j; the dense blocks (i, j) and (j, i) belong
+ * to row min(i, j) alone, so threads write M directly. */
+static void slit_pass(const fib_mobility *m, const slit_view *v, const double *F, double *U, double *M) {
+  if (m->threads <= 1) {
+    for (size_t i = 0; i < m->n; i++) mob_row(m, v, i, F, U, M);
+    return;
+  }
+#pragma omp parallel num_threads(m->threads)
+  {
+    int t = omp_get_thread_num();
+    double *Ut = thread_out(m, t, U);
+    for (size_t i = m->split[t]; i < m->split[t + 1]; i++) mob_row(m, v, i, F, Ut, M);
+  }
+  if (U) thread_reduce(m, U);
 }
 
 static int apply(const fib_mobility *m, const double *r, const double *F, double *U) {
@@ -201,10 +292,71 @@ static void far_stresslet(const fib_mobility *m, const slit_view *v, size_t i, s
   for (int p = 0; p < 3; p++) dU[p] = hs[p] - Uf[p] - Ub[p] - Ut[p];
 }
 
+static void amb_flush(const slit_view *v, size_t i, int p, const double *V, chunk *ch, double *U) {
+  double out[6 * L], e[2];
+  fib_slit_kernels_current()->chunk(v->tab[0], p, 6, V, ch->len, ch->rho, ch->T, out);
+  for (int l = 0; l < ch->len; l++) {
+    size_t j = ch->j[l];
+    separation(v, i, j, e);
+    /* target i, source j (direction e): slots 0..2 */
+    double c = v->b[i] * v->exz[j], P = out[l], Q = out[L + l], W = out[2 * L + l];
+    U[3 * i] += c * (P - Q * (e[0] * e[0] - 0.5));
+    U[3 * i + 1] -= c * Q * e[0] * e[1];
+    U[3 * i + 2] += c * W * e[0];
+    if (j == i) continue;
+    /* target j, source i (direction -e): slots 3..5 */
+    c = v->b[j] * v->exz[i];
+    P = out[3 * L + l];
+    Q = out[4 * L + l];
+    W = out[5 * L + l];
+    U[3 * j] += c * (P - Q * (e[0] * e[0] - 0.5));
+    U[3 * j + 1] -= c * Q * e[0] * e[1];
+    U[3 * j + 2] -= c * W * e[0];
+  }
+  chunk_reset(ch);
+}
+
+/* Row i of the stresslet correction (pairs j >= i, both directions). */
+static void amb_row(const fib_mobility *m, const slit_view *v, size_t i, double *U) {
+  size_t n = m->n;
+  if (v->b[i] == 0.0) return;
+  int far;
+  unsigned used = row_panels(v, n, i, &far);
+  double rmax = v->tab[2], e[2], V[6 * NW];
+  const double *Ti = v->Tz + FIB_SLIT_NZ * i;
+  const fib_slit_kernels *k = fib_slit_kernels_current();
+  chunk ch;
+  for (int p = 0; p < FIB_SLIT_PANELS; p++) {
+    if (!(used & (1u << p))) continue;
+    /* P, Q, W are not symmetric in (z, z0): the row as the target, then as the source */
+    for (int s = 0; s < 3; s++) {
+      k->contract(fib_slit_coeffs(v->tab, v->tabT, FIB_SLIT_P + s, p, 0), Ti, V + (size_t)s * NW);
+      k->contract(fib_slit_coeffs(v->tab, v->tabT, FIB_SLIT_P + s, p, 1), Ti, V + (size_t)(3 + s) * NW);
+    }
+    chunk_reset(&ch);
+    for (size_t j = i; j < n; j++) {
+      double rho = separation(v, i, j, e);
+      if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
+      chunk_push(&ch, v, j, rho);
+      if (ch.len == L) amb_flush(v, i, p, V, &ch, U);
+    }
+    if (ch.len) amb_flush(v, i, p, V, &ch, U);
+  }
+  if (!far) return;
+  for (size_t j = i + 1; j < n; j++) {
+    double rho = separation(v, i, j, e), dU[3], me[2] = {-e[0], -e[1]};
+    if (v->b[j] == 0.0 || rho < rmax) continue;
+    far_stresslet(m, v, i, j, rho, e, dU);
+    for (int p = 0; p < 3; p++) U[3 * i + p] += v->b[i] * v->exz[j] * dU[p];
+    far_stresslet(m, v, j, i, rho, me, dU);
+    for (int p = 0; p < 3; p++) U[3 * j + p] += v->b[j] * v->exz[i] * dU[p];
+  }
+}
+
 /* rpy-wall2's ambient term plus the slit correction of the stresslet coupling
  * for the Exz part of each bead's strain (every flow of fib_flow.h is of that
  * form; other components keep the superposed images): the self terms, the
- * pairs panel by panel as in slit_pass (both directions of a pair: the
+ * pairs row by row as in slit_pass (both directions of a pair: the
  * coefficients are not symmetric in (z_i, z_j)), and Hele-Shaw beyond the table. */
 static int ambient(const fib_mobility *m, const double *r, double *U) {
   int st = fib_wall_ambient(m, 1, r, U);
@@ -220,47 +372,17 @@ static int ambient(const fib_mobility *m, const double *r, double *U) {
     any |= v.exz[j] != 0.0;
   }
   if (!any) return FIB_SUCCESS;
-  double rmax = v.tab[2], e[2], PQW[3];
-  unsigned used = 0, far = 0;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i; j < n; j++) {
-      double rho = separation(&v, i, j, e);
-      if (rho < rmax) used |= 1u << fib_slit_panel(v.tab, rho);
-      else far = 1;
-    }
-  for (int p = 0; p < FIB_SLIT_PANELS; p++) {
-    if (!(used & (1u << p))) continue;
-    for (size_t j = 0; j < n; j++)
-      fib_slit_contract(v.tab, p, FIB_SLIT_P, FIB_SLIT_NS, v.Tz + FIB_SLIT_NZ * j, v.W + FIB_SLIT_W_DOUBLES * j);
-    for (size_t i = 0; i < n; i++)
-      for (size_t j = i; j < n; j++) {
-        double rho = separation(&v, i, j, e);
-        if (v.b[i] * v.b[j] == 0.0 || rho >= rmax || fib_slit_panel(v.tab, rho) != p) continue;
-        /* target i, source j (direction e) */
-        double c = v.b[i] * v.exz[j];
-        fib_slit_eval_stresslet_contracted(v.tab, rho, v.Tz + FIB_SLIT_NZ * i, v.W + FIB_SLIT_W_DOUBLES * j, PQW);
-        U[3 * i] += c * (PQW[0] - PQW[1] * (e[0] * e[0] - 0.5));
-        U[3 * i + 1] -= c * PQW[1] * e[0] * e[1];
-        U[3 * i + 2] += c * PQW[2] * e[0];
-        if (j == i) continue;
-        /* target j, source i (direction -e) */
-        c = v.b[j] * v.exz[i];
-        fib_slit_eval_stresslet_contracted(v.tab, rho, v.Tz + FIB_SLIT_NZ * j, v.W + FIB_SLIT_W_DOUBLES * i, PQW);
-        U[3 * j] += c * (PQW[0] - PQW[1] * (e[0] * e[0] - 0.5));
-        U[3 * j + 1] -= c * PQW[1] * e[0] * e[1];
-        U[3 * j + 2] -= c * PQW[2] * e[0];
-      }
+  if (m->threads <= 1) {
+    for (size_t i = 0; i < n; i++) amb_row(m, &v, i, U);
+    return FIB_SUCCESS;
   }
-  if (!far) return FIB_SUCCESS;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i + 1; j < n; j++) {
-      double rho = separation(&v, i, j, e), dU[3], me[2] = {-e[0], -e[1]};
-      if (v.b[i] * v.b[j] == 0.0 || rho < rmax) continue;
-      far_stresslet(m, &v, i, j, rho, e, dU);
-      for (int p = 0; p < 3; p++) U[3 * i + p] += v.b[i] * v.exz[j] * dU[p];
-      far_stresslet(m, &v, j, i, rho, me, dU);
-      for (int p = 0; p < 3; p++) U[3 * j + p] += v.b[j] * v.exz[i] * dU[p];
-    }
+#pragma omp parallel num_threads(m->threads)
+  {
+    int t = omp_get_thread_num();
+    double *Ut = thread_out(m, t, U);
+    for (size_t i = m->split[t]; i < m->split[t + 1]; i++) amb_row(m, &v, i, Ut);
+  }
+  thread_reduce(m, U);
   return FIB_SUCCESS;
 }
 

@@ -18,6 +18,7 @@
 #include <string.h>
 #include "fib_status.h"
 #include "slit.h"
+#include "pair_dispatch.h"
 
 typedef long double ld;
 
@@ -481,69 +482,37 @@ int fib_slit_panel(const double *tab, double rho) {
   return p >= FIB_SLIT_PANELS ? FIB_SLIT_PANELS - 1 : (p < 0 ? 0 : p);
 }
 
-void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W) {
+void fib_slit_transpose(const double *tab, double *tabT) {
   enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
   const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
-  for (int s = s0; s < s1; s++) {
-    int odd = ODD[s];
-    const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
-    /* W[s][m][q]: q innermost, the pair loop's vector direction */
-    for (int q = 0; q < NR; q++)
-      for (int m = 0; m < NZ; m++) {
-        const double *row = c + (size_t)q * per_q + (size_t)m * NZ;
-        double acc = 0.0;
-        for (int n = (m + odd) & 1; n < NZ; n += 2) acc += row[n] * Tj[n];
-        W[((size_t)s * NZ + (size_t)m) * NR + (size_t)q] = acc;
-      }
+  for (int s = 0; s < FIB_SLIT_NS; s++) {
+    if (RECIP[s]) continue;
+    const double *c = tab + 4 + (size_t)s * per_s;
+    double *t = tabT + (size_t)fib_slit_transposed_slot(s) * per_s;
+    for (size_t pq = 0; pq < (size_t)NP * NR; pq++)
+      for (int m = 0; m < NZ; m++)
+        for (int n = 0; n < NZ; n++) t[pq * per_q + (size_t)n * NZ + (size_t)m] = c[pq * per_q + (size_t)m * NZ + (size_t)n];
   }
 }
 
-void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
-                              const double *Wi, const double *Wj, double S[5]) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
-  double u = rho / tab[0];
-  int p = fib_slit_panel(tab, rho);
-  double Tr[NR], Pi[NW], Pj[NW];
-  cheb(2.0 * (u - p) - 1.0, NR, Tr);
-  /* S[s] = sum_{m,q} T_m(z_i) T_q(t_rho) W_j[s][m][q]: one dot product of length
-   * NZ NR per scalar against the outer product, reduced in vector lanes */
-  for (int m = 0; m < NZ; m++)
-    for (int q = 0; q < NR; q++) {
-      Pi[m * NR + q] = Ti[m] * Tr[q];
-      Pj[m * NR + q] = Tj[m] * Tr[q];
-    }
-  static const int slot[4] = {0, 1, 2, 4};
-  for (int s = 0; s < 4; s++) {
-    const double *w = Wj + (size_t)s * NW;
-    double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
-    S[slot[s]] = acc;
-  }
-  /* Y(zi, zj) = -X(zj, zi): the target's own contraction of the X table */
-  const double *w = Wi + (size_t)FIB_SLIT_X * NW;
-  double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-  for (int k = 0; k < NW; k++) acc += Pj[k] * w[k];
-  S[3] = -acc;
+int fib_slit_transposed_slot(int s) { return s == FIB_SLIT_X ? 0 : s - FIB_SLIT_P + 1; }
+
+const double *fib_slit_coeffs(const double *tab, const double *tabT, int s, int p, int over_source) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
+  const size_t per_p = (size_t)NR * NZ * NZ, per_s = (size_t)NP * per_p;
+  /* A, B, Z are symmetric to the last bit (the build averages c[m][n] and
+   * c[n][m]): the same coefficients contract either slot */
+  if (over_source && !RECIP[s]) return tabT + (size_t)fib_slit_transposed_slot(s) * per_s + (size_t)p * per_p;
+  return tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
 }
 
-void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
-                                        double PQW[3]) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
-  double u = rho / tab[0];
-  int p = fib_slit_panel(tab, rho);
-  double Tr[NR], Pi[NW];
-  cheb(2.0 * (u - p) - 1.0, NR, Tr);
-  for (int m = 0; m < NZ; m++)
-    for (int q = 0; q < NR; q++) Pi[m * NR + q] = Ti[m] * Tr[q];
-  for (int s = 0; s < 3; s++) {
-    const double *w = Wj + (size_t)(FIB_SLIT_P + s) * NW;
-    double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
-    PQW[s] = acc;
-  }
+const fib_slit_kernels *fib_slit_kernels_current(void) {
+  const char *isa = fib_pair_kernels_current()->isa;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (strcmp(isa, "avx512") == 0) return &fib_slit_kernels_avx512;
+  if (strcmp(isa, "avx2") == 0) return &fib_slit_kernels_avx2;
+#endif
+  return &fib_slit_kernels_scalar;
 }
 
 void fib_slit_block(const double S[5], const double e[2], double R[9]) {

@@ -90,19 +90,39 @@ void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]);
  * nonzero parity); nothing allocates. */
 void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]);
 
-/* The same by a source contraction made once per bead and panel (the rung's
- * pass: its cost moves from 4 NR NZ^2 per pair to 5 NR NZ per pair plus
- * 2 NR NZ^2 per bead and panel in use).  fib_slit_panel: the rho panel of rho
- * (clamped to the last).  fib_slit_contract: W[4 NR NZ] (caller-owned) =
- * sum_n c[s][p][q][m][n] T_n(z_j) for panel p and the source vector Tj.
- * fib_slit_eval_contracted: S[5] as fib_slit_eval for rho in the panel of
- * Wi and Wj, the contractions of the target's and the source's vectors Ti, Tj
- * (Wi gives Y). */
-#define FIB_SLIT_W_DOUBLES (FIB_SLIT_NS * FIB_SLIT_NR * FIB_SLIT_NZ)
+/* The same factored for the rung's pass, per target row i and rho panel p:
+ * the table contracted once with the row's height vector T = T(z_i), then per
+ * source the other height and rho (NZ NR per scalar and pair instead of
+ * 4 NR NZ^2; the result differs from fib_slit_eval by rounding only).
+ * fib_slit_panel: the rho panel of rho (clamped to the last).
+ * fib_slit_transpose: tabT[FIB_SLIT_TDOUBLES] (caller-owned) = the scalars
+ * without (z, z0) symmetry (X, P, Q, W, at fib_slit_transposed_slot) with the
+ * two height indices swapped, so that either slot contracts along rows.
+ * fib_slit_coeffs: the NR x NZ x NZ block c[q][j][k] of scalar s, panel p whose
+ * middle index j is the target height (over_source = 0: X and the stresslet of
+ * targets i) or the source height (over_source = 1: Y = -X(zj, zi) and the
+ * stresslet of source i on targets j; A, B, Z either).
+ * fib_slit_kernels (per instruction set, lib/slit_kernels.c; _current follows
+ * fib_pair_kernels_current):
+ *   contract: V[q][k] (NR x NZ, caller-owned) = sum_j c[q][j][k] T_j;
+ *   chunk: out[s][l] (ns x FIB_SLIT_CHUNK, ns = 5 or 6, caller-owned) =
+ *     sum_{q,k} V_s[q][k] T_q(t(rho_l)) T_k(z_l) for ns contractions V[ns][NR NZ]
+ *     of panel p (table of width h) and the pairs l < len <= FIB_SLIT_CHUNK
+ *     (rho[l] in panel p, T[l][k] their other bead's height vectors).
+ * Nothing allocates. */
+#define FIB_SLIT_CHUNK 8
+#define FIB_SLIT_TDOUBLES (4 * FIB_SLIT_PANELS * FIB_SLIT_NR * FIB_SLIT_NZ * FIB_SLIT_NZ)
 int fib_slit_panel(const double *tab, double rho);
-void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W);
-void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
-                              const double *Wi, const double *Wj, double S[5]);
+void fib_slit_transpose(const double *tab, double *tabT);
+int fib_slit_transposed_slot(int s);
+const double *fib_slit_coeffs(const double *tab, const double *tabT, int s, int p, int over_source);
+typedef struct fib_slit_kernels {
+  const char *isa;
+  void (*contract)(const double *c, const double *T, double *V);
+  void (*chunk)(double h, int p, int ns, const double *V, int len, const double *rho, const double *T, double *out);
+} fib_slit_kernels;
+extern const fib_slit_kernels fib_slit_kernels_scalar, fib_slit_kernels_avx2, fib_slit_kernels_avx512;
+const fib_slit_kernels *fib_slit_kernels_current(void);
 
 /* The 3 x 3 block R (row-major, target row, source column) from the scalars
  * S[5] = A, B, X, Y, Z and the in-plane unit direction e[2] (target minus
@@ -126,13 +146,11 @@ void fib_slit_block(const double S[5], const double e[2], double R[9]);
  * fib_slit_direct_stresslet: PQW[3] = P, Q, W of the correction (bottom_only = 0:
  * slit minus both single-wall images) or of the bottom wall's reflection alone
  * (bottom_only = 1, the oracle against lib/wall_kernels.h; panels then on the
- * decay z + z0); same contract as fib_slit_direct.  fib_slit_eval_stresslet and
- * fib_slit_eval_stresslet_contracted: the table's P, Q, W as fib_slit_eval and
- * fib_slit_eval_contracted (Wj the source's contraction of slots 4..7). */
+ * decay z + z0); same contract as fib_slit_direct.  fib_slit_eval_stresslet:
+ * the table's P, Q, W as fib_slit_eval (the rung's pass: fib_slit_kernels on
+ * slots FIB_SLIT_P..FIB_SLIT_W). */
 int fib_slit_direct_stresslet(double h, double a, double rho, double z, double z0, int nodes, double kfac,
                               int bottom_only, double PQW[3]);
 void fib_slit_eval_stresslet(const double *tab, double rho, const double *Ti, const double *Tj, double PQW[3]);
-void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
-                                        double PQW[3]);
 
 #endif
