@@ -269,6 +269,164 @@ START_TEST(test_pass_vs_eval) {
 }
 END_TEST
 
+/* The reference for test_pass_vs_reference: the correction pass written pair
+ * by pair with the plain table evaluation fib_slit_eval / fib_slit_eval_stresslet
+ * (4 NR NZ^2 per scalar and pair, no contraction) and, beyond rho = 8h,
+ * Hele-Shaw minus the superposed kernels, as lib/mobility_rpy_slit.c states
+ * them; centres clamped to [a, h - a], damping b = min(1, distance/a). */
+typedef struct ref_bead { double x[3], b, T[FIB_SLIT_NZ]; } ref_bead;
+
+static void ref_beads(const double *tab, double h, const double *r, size_t n, ref_bead *B) {
+  for (size_t i = 0; i < n; i++) {
+    double z = r[3 * i + 2], d = fmin(z, h - z) / a;
+    B[i].x[0] = r[3 * i];
+    B[i].x[1] = r[3 * i + 1];
+    B[i].x[2] = fmin(fmax(z, a), h - a);
+    B[i].b = fmin(fmax(d, 0.0), 1.0);
+    fib_slit_cheb_z(tab, B[i].x[2], B[i].T);
+  }
+}
+
+/* R (3 x 3, units of mu0, undamped) of target i, source j. */
+static void ref_block(const double *tab, double h, const ref_bead *bi, const ref_bead *bj, double R[9]) {
+  double dx = bi->x[0] - bj->x[0], dy = bi->x[1] - bj->x[1], rho = hypot(dx, dy);
+  double e[2] = {rho > 0 ? dx / rho : 0, rho > 0 ? dy / rho : 0}, S[5];
+  if (rho < FIB_SLIT_RHO_MAX * h) {
+    fib_slit_eval(tab, rho, bi->T, bj->T, S);
+    fib_slit_block(S, e, R);
+    return;
+  }
+  double Bm[9], Tm[9], d[3] = {dx, dy, bi->x[2] - bj->x[2]}, rr = sqrt(rho * rho + d[2] * d[2]), f, g;
+  fib_rpy_tt(rr, a, &f, &g);
+  fib_wall_uf(bi->x, bj->x, a, Bm);
+  fib_wall_uf_top(bi->x, bj->x, a, h, Tm);
+  double wi = bi->x[2] * (h - bi->x[2]) - a * a / 3, wj = bj->x[2] * (h - bj->x[2]) - a * a / 3;
+  double hs = 9 * a * wi * wj / (h * h * h * rho * rho);
+  for (int p = 0; p < 3; p++)
+    for (int q = 0; q < 3; q++) {
+      double H = (p < 2 && q < 2) ? hs * (2 * e[p] * e[q] - (p == q)) : 0.0;
+      R[3 * p + q] = H - ((p == q ? f : 0.0) + g * d[p] * d[q] / (rr * rr)) - Bm[3 * p + q] - Tm[3 * p + q];
+    }
+}
+
+/* dU[3] of target i per unit Exz of source j. */
+static void ref_stresslet(const double *tab, double h, const ref_bead *bi, const ref_bead *bj, double dU[3]) {
+  double dx = bi->x[0] - bj->x[0], dy = bi->x[1] - bj->x[1], rho = hypot(dx, dy);
+  double e[2] = {rho > 0 ? dx / rho : 0, rho > 0 ? dy / rho : 0}, P[3];
+  if (rho < FIB_SLIT_RHO_MAX * h) {
+    fib_slit_eval_stresslet(tab, rho, bi->T, bj->T, P);
+    dU[0] = P[0] - P[1] * (e[0] * e[0] - 0.5);
+    dU[1] = -P[1] * e[0] * e[1];
+    dU[2] = P[2] * e[0];
+    return;
+  }
+  double E[9] = {0, 0, 1, 0, 0, 0, 1, 0, 0}, Ub[3], Ut[3], Uf[3], d[3] = {dx, dy, bi->x[2] - bj->x[2]};
+  double rr = sqrt(rho * rho + d[2] * d[2]), nn[3] = {d[0] / rr, d[1] / rr, d[2] / rr}, al, be;
+  fib_rpy_stresslet(rr, a, &al, &be);
+  fib_rpy_stresslet_apply(al, be, nn, E, Uf);
+  fib_wall_stresslet(bi->x, bj->x, E, a, Ub);
+  fib_wall_stresslet_top(bi->x, bj->x, E, a, h, Ut);
+  double wi = bi->x[2] * (h - bi->x[2]) - a * a / 3;
+  double c = -(20.0 / 3.0) * a * a * a * 3 * wi * (h - 2 * bj->x[2]) / (2 * h * h * h * rho * rho);
+  double hs[3] = {c * (2 * e[0] * e[0] - 1), c * 2 * e[1] * e[0], 0.0};
+  for (int p = 0; p < 3; p++) dU[p] = hs[p] - Uf[p] - Ub[p] - Ut[p];
+}
+
+static double max_abs(const double *v, size_t n) {
+  double m = 0.0;
+  for (size_t k = 0; k < n; k++) m = fmax(m, fabs(v[k]));
+  return m;
+}
+
+/* Oracle: the row-contracted pass (lib/slit_kernels.c) against the pair-by-pair
+ * reference above, through the rung: M F, the ambient term (Poiseuille, every
+ * bead its own Exz) and the dense assembly equal rpy-wall2's plus the
+ * reference correction to 1e-13 of their largest entry, for N = 1, 2, 3, 17,
+ * 67 beads at h = 4 over every table panel and beyond rho = 8h, some closer
+ * than a to a wall (damped) or outside the channel (b = 0), on 1, 2 and 3
+ * threads. */
+START_TEST(test_pass_vs_reference) {
+  static const size_t Ns[] = {1, 2, 3, 17, 67};
+  const double h = 4.0;
+  double *tab = malloc(FIB_SLIT_TABLE_DOUBLES * sizeof *tab);
+  ck_assert_ptr_nonnull(tab);
+  ck_assert_int_eq(fib_slit_table_build(h, a, tab), FIB_SUCCESS);
+  fib_flow pois = {&fib_flow_poiseuille, 1.0, 0.0, h};
+  unsigned long long seed = 29;
+  for (size_t in = 0; in < 5; in++) {
+    size_t n = Ns[in], d = 3 * n;
+    double *r = malloc(d * sizeof *r), *F = malloc(d * sizeof *F), *U = malloc(d * sizeof *U);
+    double *Uw = malloc(d * sizeof *Uw), *M = malloc(d * d * sizeof *M), *Mw = malloc(d * d * sizeof *Mw);
+    double *Rm = calloc(d * d, sizeof *Rm), *Ua = calloc(d, sizeof *Ua);
+    ref_bead *B = malloc(n * sizeof *B);
+    ck_assert(r && F && U && Uw && M && Mw && Rm && Ua && B);
+    for (size_t i = 0; i < n; i++) {
+      /* a loose column along x over 45 = 11h (pairs in all 8 panels and beyond) */
+      r[3 * i] = 45.0 * (double)i / (double)(n > 1 ? n - 1 : 1) + 0.1 * fib_test_uniform(&seed);
+      r[3 * i + 1] = 2.0 * fib_test_uniform(&seed);
+      r[3 * i + 2] = a + (h - 2 * a) * fib_test_uniform(&seed);
+      if (i % 5 == 1) r[3 * i + 2] = 0.6 * a * fib_test_uniform(&seed);             /* near the bottom */
+      if (i % 7 == 3) r[3 * i + 2] = h - 0.3 * a - 0.5 * a * fib_test_uniform(&seed); /* near the top */
+      if (i == 30) r[3 * i + 2] = -0.2;                                              /* outside: b = 0 */
+      for (int p = 0; p < 3; p++) F[3 * i + (size_t)p] = 2 * fib_test_uniform(&seed) - 1;
+    }
+    ref_beads(tab, h, r, n, B);
+    double mu = 1.0 / (6.0 * a);
+    for (size_t i = 0; i < n; i++)
+      for (size_t j = 0; j < n; j++) {
+        double R[9], c = mu * B[i].b * B[j].b, dU[3], E[9];
+        ref_block(tab, h, &B[i], &B[j], R);
+        for (int p = 0; p < 3; p++)
+          for (int q = 0; q < 3; q++) Rm[(3 * i + (size_t)p) * d + 3 * j + (size_t)q] = c * R[3 * p + q];
+        fib_flow_strain(&pois, r + 3 * j, E);
+        ref_stresslet(tab, h, &B[i], &B[j], dU);
+        for (int p = 0; p < 3; p++) Ua[3 * i + (size_t)p] += B[i].b * B[j].b * 0.5 * (E[2] + E[6]) * dU[p];
+      }
+    /* rpy-wall2's parts */
+    fib_mobility *w = fib_mobility_alloc(fib_mobility_lookup("rpy-wall2"), n, 2, h, &pois);
+    ck_assert_ptr_nonnull(w);
+    ck_assert_int_eq(fib_mobility_assemble(w, r, Mw), FIB_SUCCESS);
+    for (size_t k = 0; k < d * d; k++) Mw[k] += Rm[k];
+    ck_assert_int_eq(fib_mobility_apply(w, r, F, Uw), FIB_SUCCESS);
+    for (size_t k = 0; k < d; k++)
+      for (size_t l = 0; l < d; l++) Uw[k] += Rm[k * d + l] * F[l];
+    double *Uaw = malloc(d * sizeof *Uaw);
+    ck_assert_ptr_nonnull(Uaw);
+    ck_assert_int_eq(fib_mobility_ambient(w, r, Uaw), FIB_SUCCESS);
+    for (size_t k = 0; k < d; k++) Uaw[k] += Ua[k];
+    fib_mobility_free(w);
+    fib_mobility *s = fib_mobility_alloc(fib_mobility_lookup("rpy-slit"), n, 2, h, &pois);
+    ck_assert_ptr_nonnull(s);
+    double sM = max_abs(Mw, d * d), sU = max_abs(Uw, d), sA = max_abs(Uaw, d);
+    for (int t = 1; t <= 3; t++) {
+      ck_assert_int_eq(fib_mobility_set_threads(s, t), FIB_SUCCESS);
+      double em = 0.0, eu = 0.0, ea = 0.0;
+      ck_assert_int_eq(fib_mobility_assemble(s, r, M), FIB_SUCCESS);
+      for (size_t k = 0; k < d * d; k++) em = fmax(em, fabs(M[k] - Mw[k]));
+      ck_assert_int_eq(fib_mobility_apply(s, r, F, U), FIB_SUCCESS);
+      for (size_t k = 0; k < d; k++) eu = fmax(eu, fabs(U[k] - Uw[k]));
+      ck_assert_int_eq(fib_mobility_ambient(s, r, U), FIB_SUCCESS);
+      for (size_t k = 0; k < d; k++) ea = fmax(ea, fabs(U[k] - Uaw[k]));
+      ck_assert_msg(em <= 1e-13 * sM && eu <= 1e-13 * sU && ea <= 1e-13 * sA,
+                    "N = %zu, %d threads: dense %.3g of %.3g, M F %.3g of %.3g, ambient %.3g of %.3g", n, t, em,
+                    sM, eu, sU, ea, sA);
+    }
+    fib_mobility_free(s);
+    free(r);
+    free(F);
+    free(U);
+    free(Uw);
+    free(M);
+    free(Mw);
+    free(Rm);
+    free(Ua);
+    free(Uaw);
+    free(B);
+  }
+  free(tab);
+}
+END_TEST
+
 /* Oracle: the stresslet coupling's Fourier route (lib/slit.h, P, Q, W) for the
  * bottom wall alone against the closed-form Rotne-Prager-Blake stresslet image
  * of lib/wall_kernels.h (scripts/derive/wall_kernels.py's sympy derivation): the
@@ -610,6 +768,7 @@ static Suite *rpy_slit_suite(void) {
   tcase_add_test(tc, test_issue_table);
   tcase_add_test(tc, test_table_vs_direct);
   tcase_add_test(tc, test_pass_vs_eval);
+  tcase_add_test(tc, test_pass_vs_reference);
   tcase_add_test(tc, test_stresslet_one_wall);
   tcase_add_test(tc, test_stresslet_lags);
   tcase_add_test(tc, test_stresslet_far_field);
