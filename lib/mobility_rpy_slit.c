@@ -35,15 +35,16 @@
 #include "slit.h"
 #include "wall_kernels.h"
 
-/* Workspace: [rpy-wall2's][table FIB_SLIT_TABLE_DOUBLES][its transposed half
- * FIB_SLIT_TDOUBLES][xt 3n][b n][Tz NZ n][exz n]; the per-row contractions
- * live on the stack (12 KB), the other threads' sums in m->tbuf. */
-#define SLIT_FIXED (FIB_SLIT_TABLE_DOUBLES + FIB_SLIT_TDOUBLES)
+/* Workspace: [rpy-wall2's][table FIB_SLIT_TABLE_DOUBLES][its contraction
+ * order FIB_SLIT_CT_DOUBLES][xt 3n][b n][Tz NZ n][exz n] (4.1 MB + 0.2 KB a
+ * bead); the per-row contractions live on the stack (12 KB), the other
+ * threads' sums in m->tbuf. */
+#define SLIT_FIXED (FIB_SLIT_TABLE_DOUBLES + FIB_SLIT_CT_DOUBLES)
 static size_t work_size(size_t n) {
   return fib_wall_work_size(n) + (SLIT_FIXED + (5 + FIB_SLIT_NZ) * n) * sizeof(double);
 }
 
-typedef struct slit_view { double *tab, *tabT, *xt, *b, *Tz, *exz; } slit_view;
+typedef struct slit_view { double *tab, *ct, *xt, *b, *Tz, *exz; } slit_view;
 
 static slit_view view(const fib_mobility *m) {
   double *w = (double *)(void *)((char *)m->work + fib_wall_work_size(m->n));
@@ -56,7 +57,7 @@ static slit_view view(const fib_mobility *m) {
 static int init(fib_mobility *m) {
   slit_view v = view(m);
   int st = fib_slit_table_build(m->h, m->a, v.tab);
-  if (st == FIB_SUCCESS) fib_slit_transpose(v.tab, v.tabT);
+  if (st == FIB_SUCCESS) fib_slit_contraction_tables(v.tab, v.ct);
   return st;
 }
 
@@ -153,16 +154,18 @@ static unsigned row_panels(const slit_view *v, size_t n, size_t i, int *far) {
  * vector of each lane. */
 typedef struct chunk {
   size_t j[FIB_SLIT_CHUNK];
-  double rho[FIB_SLIT_CHUNK], T[FIB_SLIT_NZ * FIB_SLIT_CHUNK];
+  double rho[FIB_SLIT_CHUNK], e[FIB_SLIT_CHUNK][2], T[FIB_SLIT_NZ * FIB_SLIT_CHUNK];
   int len;
 } chunk;
 
 static void chunk_reset(chunk *ch) { ch->len = 0; }
 
-static void chunk_push(chunk *ch, const slit_view *v, size_t j, double rho) {
+static void chunk_push(chunk *ch, const slit_view *v, size_t j, double rho, const double e[2]) {
   int l = ch->len++;
   ch->j[l] = j;
   ch->rho[l] = rho;
+  ch->e[l][0] = e[0];
+  ch->e[l][1] = e[1];
   for (int k = 0; k < FIB_SLIT_NZ; k++) ch->T[l * FIB_SLIT_NZ + k] = v->Tz[FIB_SLIT_NZ * j + (size_t)k];
 }
 
@@ -172,14 +175,13 @@ enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR, L = FIB_SLIT_CHUNK };
  * folded into each block) into U (matrix-free) or M (dense). */
 static void mob_flush(const fib_mobility *m, const slit_view *v, size_t i, int p, const double *V, chunk *ch,
                       const double *F, double *U, double *M) {
-  double out[5 * L], e[2], R[9], mu = 1.0 / (6.0 * m->a);
+  double out[5 * L], R[9], mu = 1.0 / (6.0 * m->a);
   fib_slit_kernels_current()->chunk(v->tab[0], p, 5, V, ch->len, ch->rho, ch->T, out);
   for (int l = 0; l < ch->len; l++) {
     size_t j = ch->j[l];
     /* Y(zi, zj) = -X(zj, zi): slot 3 is X with the row as the source */
     double S[5] = {out[l], out[L + l], out[2 * L + l], -out[3 * L + l], out[4 * L + l]};
-    separation(v, i, j, e);
-    fib_slit_block(S, e, R);
+    fib_slit_block(S, ch->e[l], R);
     add_block(m->n, i, j, mu * v->b[i] * v->b[j], R, F, U, M);
   }
   chunk_reset(ch);
@@ -199,12 +201,12 @@ static void mob_row(const fib_mobility *m, const slit_view *v, size_t i, const d
     /* the row as the target for A, B, X, Z (slots 0, 1, 2, 4), as the source
      * for Y (slot 3) */
     static const int sc[5] = {FIB_SLIT_A, FIB_SLIT_B, FIB_SLIT_X, FIB_SLIT_X, FIB_SLIT_Z};
-    for (int s = 0; s < 5; s++) k->contract(fib_slit_coeffs(v->tab, v->tabT, sc[s], p, s == 3), Ti, V + (size_t)s * NW);
+    for (int s = 0; s < 5; s++) k->contract(fib_slit_contraction(v->ct, sc[s], p, s == 3), Ti, V + (size_t)s * NW);
     chunk_reset(&ch);
     for (size_t j = i; j < n; j++) {
       double rho = separation(v, i, j, e);
       if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
-      chunk_push(&ch, v, j, rho);
+      chunk_push(&ch, v, j, rho, e);
       if (ch.len == L) mob_flush(m, v, i, p, V, &ch, F, U, M);
     }
     if (ch.len) mob_flush(m, v, i, p, V, &ch, F, U, M);
@@ -293,11 +295,11 @@ static void far_stresslet(const fib_mobility *m, const slit_view *v, size_t i, s
 }
 
 static void amb_flush(const slit_view *v, size_t i, int p, const double *V, chunk *ch, double *U) {
-  double out[6 * L], e[2];
+  double out[6 * L];
   fib_slit_kernels_current()->chunk(v->tab[0], p, 6, V, ch->len, ch->rho, ch->T, out);
   for (int l = 0; l < ch->len; l++) {
     size_t j = ch->j[l];
-    separation(v, i, j, e);
+    const double *e = ch->e[l];
     /* target i, source j (direction e): slots 0..2 */
     double c = v->b[i] * v->exz[j], P = out[l], Q = out[L + l], W = out[2 * L + l];
     U[3 * i] += c * (P - Q * (e[0] * e[0] - 0.5));
@@ -330,14 +332,14 @@ static void amb_row(const fib_mobility *m, const slit_view *v, size_t i, double 
     if (!(used & (1u << p))) continue;
     /* P, Q, W are not symmetric in (z, z0): the row as the target, then as the source */
     for (int s = 0; s < 3; s++) {
-      k->contract(fib_slit_coeffs(v->tab, v->tabT, FIB_SLIT_P + s, p, 0), Ti, V + (size_t)s * NW);
-      k->contract(fib_slit_coeffs(v->tab, v->tabT, FIB_SLIT_P + s, p, 1), Ti, V + (size_t)(3 + s) * NW);
+      k->contract(fib_slit_contraction(v->ct, FIB_SLIT_P + s, p, 0), Ti, V + (size_t)s * NW);
+      k->contract(fib_slit_contraction(v->ct, FIB_SLIT_P + s, p, 1), Ti, V + (size_t)(3 + s) * NW);
     }
     chunk_reset(&ch);
     for (size_t j = i; j < n; j++) {
       double rho = separation(v, i, j, e);
       if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
-      chunk_push(&ch, v, j, rho);
+      chunk_push(&ch, v, j, rho, e);
       if (ch.len == L) amb_flush(v, i, p, V, &ch, U);
     }
     if (ch.len) amb_flush(v, i, p, V, &ch, U);

@@ -482,28 +482,34 @@ int fib_slit_panel(const double *tab, double rho) {
   return p >= FIB_SLIT_PANELS ? FIB_SLIT_PANELS - 1 : (p < 0 ? 0 : p);
 }
 
-void fib_slit_transpose(const double *tab, double *tabT) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
-  const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
-  for (int s = 0; s < FIB_SLIT_NS; s++) {
-    if (RECIP[s]) continue;
-    const double *c = tab + 4 + (size_t)s * per_s;
-    double *t = tabT + (size_t)fib_slit_transposed_slot(s) * per_s;
-    for (size_t pq = 0; pq < (size_t)NP * NR; pq++)
-      for (int m = 0; m < NZ; m++)
-        for (int n = 0; n < NZ; n++) t[pq * per_q + (size_t)n * NZ + (size_t)m] = c[pq * per_q + (size_t)m * NZ + (size_t)n];
-  }
+int fib_slit_contraction_slot(int s, int over_source) {
+  /* A, B, Z are symmetric to the last bit (the build averages c[m][n] and
+   * c[n][m]): one slot serves both heights */
+  static const int tgt[FIB_SLIT_NS] = {0, 1, 3, 2, 5, 7, 9};
+  return tgt[s] + (over_source && !RECIP[s]);
 }
 
-int fib_slit_transposed_slot(int s) { return s == FIB_SLIT_X ? 0 : s - FIB_SLIT_P + 1; }
+void fib_slit_contraction_tables(const double *tab, double *ct) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS, NW = NZ * NR };
+  const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
+  for (int s = 0; s < FIB_SLIT_NS; s++)
+    for (int os = 0; os <= !RECIP[s]; os++)
+      for (int p = 0; p < NP; p++) {
+        const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+        double *t = ct + ((size_t)fib_slit_contraction_slot(s, os) * NP + (size_t)p) * NZ * NW;
+        for (int q = 0; q < NR; q++)
+          for (int m = 0; m < NZ; m++)
+            for (int n = 0; n < NZ; n++) {
+              /* the contracted height outermost: [j][q][k] */
+              int jj = os ? n : m, k = os ? m : n;
+              t[(size_t)jj * NW + (size_t)q * NZ + (size_t)k] = c[(size_t)q * per_q + (size_t)m * NZ + (size_t)n];
+            }
+      }
+}
 
-const double *fib_slit_coeffs(const double *tab, const double *tabT, int s, int p, int over_source) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
-  const size_t per_p = (size_t)NR * NZ * NZ, per_s = (size_t)NP * per_p;
-  /* A, B, Z are symmetric to the last bit (the build averages c[m][n] and
-   * c[n][m]): the same coefficients contract either slot */
-  if (over_source && !RECIP[s]) return tabT + (size_t)fib_slit_transposed_slot(s) * per_s + (size_t)p * per_p;
-  return tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+const double *fib_slit_contraction(const double *ct, int s, int p, int over_source) {
+  enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR };
+  return ct + ((size_t)fib_slit_contraction_slot(s, over_source) * FIB_SLIT_PANELS + (size_t)p) * FIB_SLIT_NZ * NW;
 }
 
 const fib_slit_kernels *fib_slit_kernels_current(void) {

@@ -95,27 +95,26 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
  * source the other height and rho (NZ NR per scalar and pair instead of
  * 4 NR NZ^2; the result differs from fib_slit_eval by rounding only).
  * fib_slit_panel: the rho panel of rho (clamped to the last).
- * fib_slit_transpose: tabT[FIB_SLIT_TDOUBLES] (caller-owned) = the scalars
- * without (z, z0) symmetry (X, P, Q, W, at fib_slit_transposed_slot) with the
- * two height indices swapped, so that either slot contracts along rows.
- * fib_slit_coeffs: the NR x NZ x NZ block c[q][j][k] of scalar s, panel p whose
- * middle index j is the target height (over_source = 0: X and the stresslet of
- * targets i) or the source height (over_source = 1: Y = -X(zj, zi) and the
- * stresslet of source i on targets j; A, B, Z either).
+ * fib_slit_contraction_tables: ct[FIB_SLIT_CT_DOUBLES] (caller-owned, 2.5 MB)
+ * = the table reordered for the contractions: per scalar s, height slot
+ * (over_source = 0: the target's, X and the stresslet of targets i; 1: the
+ * source's, Y = -X(zj, zi) and the stresslet of source i on targets j; A, B, Z
+ * share one) and panel p, the NZ x NR x NZ block c[j][q][k] whose first index
+ * j is the contracted height; fib_slit_contraction: that block.
  * fib_slit_kernels (per instruction set, lib/slit_kernels.c; _current follows
  * fib_pair_kernels_current):
- *   contract: V[q][k] (NR x NZ, caller-owned) = sum_j c[q][j][k] T_j;
+ *   contract: V[q][k] (NR x NZ, caller-owned) = sum_j c[j][q][k] T_j;
  *   chunk: out[s][l] (ns x FIB_SLIT_CHUNK, ns = 5 or 6, caller-owned) =
  *     sum_{q,k} V_s[q][k] T_q(t(rho_l)) T_k(z_l) for ns contractions V[ns][NR NZ]
  *     of panel p (table of width h) and the pairs l < len <= FIB_SLIT_CHUNK
  *     (rho[l] in panel p, T[l][k] their other bead's height vectors).
  * Nothing allocates. */
 #define FIB_SLIT_CHUNK 8
-#define FIB_SLIT_TDOUBLES (4 * FIB_SLIT_PANELS * FIB_SLIT_NR * FIB_SLIT_NZ * FIB_SLIT_NZ)
+#define FIB_SLIT_CT_DOUBLES (11 * FIB_SLIT_PANELS * FIB_SLIT_NZ * FIB_SLIT_NR * FIB_SLIT_NZ)
 int fib_slit_panel(const double *tab, double rho);
-void fib_slit_transpose(const double *tab, double *tabT);
-int fib_slit_transposed_slot(int s);
-const double *fib_slit_coeffs(const double *tab, const double *tabT, int s, int p, int over_source);
+int fib_slit_contraction_slot(int s, int over_source);
+void fib_slit_contraction_tables(const double *tab, double *ct);
+const double *fib_slit_contraction(const double *ct, int s, int p, int over_source);
 typedef struct fib_slit_kernels {
   const char *isa;
   void (*contract)(const double *c, const double *T, double *V);
