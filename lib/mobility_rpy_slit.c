@@ -21,11 +21,14 @@
  * superposed single-wall images) plus the same kind of correction for the
  * stresslet coupling (lib/slit.h, P, Q, W) of each bead's Exz strain.
  * The R passes go row by row (rows split over the instance's threads like the
- * fused passes, lib/pair_dispatch.c) and, within a row, table panel by panel:
- * the table contracted once with the row bead's height, then the row's pairs of
- * that panel in chunks of FIB_SLIT_CHUNK (lib/slit.h, fib_slit_kernels). */
+ * fused passes, lib/pair_dispatch.c), FIB_SLIT_ROWS rows at a time, table panel
+ * by panel: the table contracted with each row bead's height (the group
+ * sharing the table's loads), then the row's pairs of that panel
+ * FIB_SLIT_CHUNK at a time, one a vector lane (lib/slit.h, fib_slit_kernels):
+ * 5 NZ NR multiply-adds a pair instead of fib_slit_eval's 4 NR NZ^2 per scalar. */
 #include <math.h>
 #include <omp.h>
+#include <stdint.h>
 #include <string.h>
 #include "fib_mobility.h"
 #include "fib_status.h"
@@ -166,7 +169,7 @@ static void chunk_push(chunk *ch, const slit_view *v, size_t j, double rho, cons
   ch->rho[l] = rho;
   ch->e[l][0] = e[0];
   ch->e[l][1] = e[1];
-  for (int k = 0; k < FIB_SLIT_NZ; k++) ch->T[l * FIB_SLIT_NZ + k] = v->Tz[FIB_SLIT_NZ * j + (size_t)k];
+  for (int k = 0; k < FIB_SLIT_NZ; k++) ch->T[k * FIB_SLIT_CHUNK + l] = v->Tz[FIB_SLIT_NZ * j + (size_t)k];
 }
 
 enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR, L = FIB_SLIT_CHUNK };
@@ -187,36 +190,91 @@ static void mob_flush(const fib_mobility *m, const slit_view *v, size_t i, int p
   chunk_reset(ch);
 }
 
-static void mob_row(const fib_mobility *m, const slit_view *v, size_t i, const double *F, double *U, double *M) {
-  size_t n = m->n;
-  if (v->b[i] == 0.0) return; /* every block of the row is damped away */
-  int far;
-  unsigned used = row_panels(v, n, i, &far);
-  double rmax = v->tab[2], e[2], R[9], V[5 * NW], mu = 1.0 / (6.0 * m->a);
-  const double *Ti = v->Tz + FIB_SLIT_NZ * i;
-  const fib_slit_kernels *k = fib_slit_kernels_current();
-  chunk ch;
-  for (int p = 0; p < FIB_SLIT_PANELS; p++) {
-    if (!(used & (1u << p))) continue;
-    /* the row as the target for A, B, X, Z (slots 0, 1, 2, 4), as the source
-     * for Y (slot 3) */
-    static const int sc[5] = {FIB_SLIT_A, FIB_SLIT_B, FIB_SLIT_X, FIB_SLIT_X, FIB_SLIT_Z};
-    for (int s = 0; s < 5; s++) k->contract(fib_slit_contraction(v->ct, sc[s], p, s == 3), Ti, V + (size_t)s * NW);
-    chunk_reset(&ch);
-    for (size_t j = i; j < n; j++) {
-      double rho = separation(v, i, j, e);
-      if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
-      chunk_push(&ch, v, j, rho, e);
-      if (ch.len == L) mob_flush(m, v, i, p, V, &ch, F, U, M);
-    }
-    if (ch.len) mob_flush(m, v, i, p, V, &ch, F, U, M);
+/* Rows [g, g + FIB_SLIT_ROWS) with some undamped ones: live[r] (row index or
+ * SIZE_MAX), each row's panels, their union, whether any is beyond the table. */
+typedef struct row_group {
+  size_t live[FIB_SLIT_ROWS];
+  unsigned used[FIB_SLIT_ROWS], all;
+  int far[FIB_SLIT_ROWS];
+} row_group;
+
+static void group_rows(const slit_view *v, size_t n, size_t g, size_t i1, row_group *G) {
+  G->all = 0;
+  for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+    size_t i = g + (size_t)r;
+    G->live[r] = SIZE_MAX;
+    G->used[r] = 0;
+    G->far[r] = 0;
+    if (i >= i1 || v->b[i] == 0.0) continue; /* every block of a damped row is zero */
+    G->live[r] = i;
+    G->used[r] = row_panels(v, n, i, &G->far[r]);
+    G->all |= G->used[r];
   }
-  if (!far) return;
-  for (size_t j = i + 1; j < n; j++) {
-    double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
-    if (c == 0.0 || rho < rmax) continue;
-    far_block(m, v, i, j, rho, e, R);
-    add_block(n, i, j, c, R, F, U, M);
+}
+
+/* V[r] (ns slots) of the group's rows for panel p: slot q of scalar sc[q],
+ * contracted in the source's height if os[q]; rows not live write scratch. */
+static void group_contract(const slit_view *v, const row_group *G, int p, int ns, const int *sc, const int *os,
+                           double *V, double *scratch) {
+  const fib_slit_kernels *k = fib_slit_kernels_current();
+  size_t first = SIZE_MAX;
+  for (int r = 0; r < FIB_SLIT_ROWS && first == SIZE_MAX; r++) first = G->live[r];
+  for (int q = 0; q < ns; q++) {
+    const double *T[FIB_SLIT_ROWS];
+    double *W[FIB_SLIT_ROWS];
+    for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+      size_t i = G->live[r] == SIZE_MAX ? first : G->live[r];
+      T[r] = v->Tz + FIB_SLIT_NZ * i;
+      W[r] = G->live[r] == SIZE_MAX ? scratch + (size_t)r * NW : V + ((size_t)r * (size_t)ns + (size_t)q) * NW;
+    }
+    k->contract(fib_slit_contraction(v->ct, sc[q], p, os[q]), T, W);
+  }
+}
+
+/* Rows [i0, i1) of the R pass (pairs j >= i, self term included, damping
+ * b_i b_j folded into each block) into U (matrix-free) or M (dense), in groups
+ * of FIB_SLIT_ROWS rows sharing the table's loads. */
+static void mob_rows(const fib_mobility *m, const slit_view *v, size_t i0, size_t i1, const double *F, double *U,
+                     double *M) {
+  size_t n = m->n;
+  /* the row as the target for A, B, X, Z (slots 0, 1, 2, 4), as the source
+   * for Y (slot 3) */
+  static const int sc[5] = {FIB_SLIT_A, FIB_SLIT_B, FIB_SLIT_X, FIB_SLIT_X, FIB_SLIT_Z};
+  static const int os[5] = {0, 0, 0, 1, 0};
+  double rmax = v->tab[2], e[2], R[9], V[FIB_SLIT_ROWS * 5 * NW], scratch[FIB_SLIT_ROWS * NW];
+  double mu = 1.0 / (6.0 * m->a);
+  chunk ch;
+  memset(&ch, 0, sizeof ch); /* the lanes past a chunk's length are computed too: finite */
+  for (size_t g = i0; g < i1; g += FIB_SLIT_ROWS) {
+    row_group G;
+    group_rows(v, n, g, i1, &G);
+    for (int p = 0; p < FIB_SLIT_PANELS; p++) {
+      if (!(G.all & (1u << p))) continue;
+      group_contract(v, &G, p, 5, sc, os, V, scratch);
+      for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+        size_t i = G.live[r];
+        if (i == SIZE_MAX || !(G.used[r] & (1u << p))) continue;
+        const double *Vr = V + (size_t)r * 5 * NW;
+        chunk_reset(&ch);
+        for (size_t j = i; j < n; j++) {
+          double rho = separation(v, i, j, e);
+          if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
+          chunk_push(&ch, v, j, rho, e);
+          if (ch.len == L) mob_flush(m, v, i, p, Vr, &ch, F, U, M);
+        }
+        if (ch.len) mob_flush(m, v, i, p, Vr, &ch, F, U, M);
+      }
+    }
+    for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+      size_t i = G.live[r];
+      if (i == SIZE_MAX || !G.far[r]) continue;
+      for (size_t j = i + 1; j < n; j++) {
+        double c = mu * v->b[i] * v->b[j], rho = separation(v, i, j, e);
+        if (c == 0.0 || rho < rmax) continue;
+        far_block(m, v, i, j, rho, e, R);
+        add_block(n, i, j, c, R, F, U, M);
+      }
+    }
   }
 }
 
@@ -242,14 +300,14 @@ static void thread_reduce(const fib_mobility *m, double *U) {
  * to row min(i, j) alone, so threads write M directly. */
 static void slit_pass(const fib_mobility *m, const slit_view *v, const double *F, double *U, double *M) {
   if (m->threads <= 1) {
-    for (size_t i = 0; i < m->n; i++) mob_row(m, v, i, F, U, M);
+    mob_rows(m, v, 0, m->n, F, U, M);
     return;
   }
 #pragma omp parallel num_threads(m->threads)
   {
     int t = omp_get_thread_num();
     double *Ut = thread_out(m, t, U);
-    for (size_t i = m->split[t]; i < m->split[t + 1]; i++) mob_row(m, v, i, F, Ut, M);
+    mob_rows(m, v, m->split[t], m->split[t + 1], F, Ut, M);
   }
   if (U) thread_reduce(m, U);
 }
@@ -318,40 +376,49 @@ static void amb_flush(const slit_view *v, size_t i, int p, const double *V, chun
   chunk_reset(ch);
 }
 
-/* Row i of the stresslet correction (pairs j >= i, both directions). */
-static void amb_row(const fib_mobility *m, const slit_view *v, size_t i, double *U) {
+/* Rows [i0, i1) of the stresslet correction (pairs j >= i, both directions),
+ * grouped as in mob_rows. */
+static void amb_rows(const fib_mobility *m, const slit_view *v, size_t i0, size_t i1, double *U) {
   size_t n = m->n;
-  if (v->b[i] == 0.0) return;
-  int far;
-  unsigned used = row_panels(v, n, i, &far);
-  double rmax = v->tab[2], e[2], V[6 * NW];
-  const double *Ti = v->Tz + FIB_SLIT_NZ * i;
-  const fib_slit_kernels *k = fib_slit_kernels_current();
+  /* P, Q, W are not symmetric in (z, z0): the row as the target (slots 0..2),
+   * then as the source (3..5) */
+  static const int sc[6] = {FIB_SLIT_P, FIB_SLIT_Q, FIB_SLIT_W, FIB_SLIT_P, FIB_SLIT_Q, FIB_SLIT_W};
+  static const int os[6] = {0, 0, 0, 1, 1, 1};
+  double rmax = v->tab[2], e[2], V[FIB_SLIT_ROWS * 6 * NW], scratch[FIB_SLIT_ROWS * NW];
   chunk ch;
-  for (int p = 0; p < FIB_SLIT_PANELS; p++) {
-    if (!(used & (1u << p))) continue;
-    /* P, Q, W are not symmetric in (z, z0): the row as the target, then as the source */
-    for (int s = 0; s < 3; s++) {
-      k->contract(fib_slit_contraction(v->ct, FIB_SLIT_P + s, p, 0), Ti, V + (size_t)s * NW);
-      k->contract(fib_slit_contraction(v->ct, FIB_SLIT_P + s, p, 1), Ti, V + (size_t)(3 + s) * NW);
+  memset(&ch, 0, sizeof ch); /* the lanes past a chunk's length are computed too: finite */
+  for (size_t g = i0; g < i1; g += FIB_SLIT_ROWS) {
+    row_group G;
+    group_rows(v, n, g, i1, &G);
+    for (int p = 0; p < FIB_SLIT_PANELS; p++) {
+      if (!(G.all & (1u << p))) continue;
+      group_contract(v, &G, p, 6, sc, os, V, scratch);
+      for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+        size_t i = G.live[r];
+        if (i == SIZE_MAX || !(G.used[r] & (1u << p))) continue;
+        const double *Vr = V + (size_t)r * 6 * NW;
+        chunk_reset(&ch);
+        for (size_t j = i; j < n; j++) {
+          double rho = separation(v, i, j, e);
+          if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
+          chunk_push(&ch, v, j, rho, e);
+          if (ch.len == L) amb_flush(v, i, p, Vr, &ch, U);
+        }
+        if (ch.len) amb_flush(v, i, p, Vr, &ch, U);
+      }
     }
-    chunk_reset(&ch);
-    for (size_t j = i; j < n; j++) {
-      double rho = separation(v, i, j, e);
-      if (v->b[j] == 0.0 || rho >= rmax || fib_slit_panel(v->tab, rho) != p) continue;
-      chunk_push(&ch, v, j, rho, e);
-      if (ch.len == L) amb_flush(v, i, p, V, &ch, U);
+    for (int r = 0; r < FIB_SLIT_ROWS; r++) {
+      size_t i = G.live[r];
+      if (i == SIZE_MAX || !G.far[r]) continue;
+      for (size_t j = i + 1; j < n; j++) {
+        double rho = separation(v, i, j, e), dU[3], me[2] = {-e[0], -e[1]};
+        if (v->b[j] == 0.0 || rho < rmax) continue;
+        far_stresslet(m, v, i, j, rho, e, dU);
+        for (int q = 0; q < 3; q++) U[3 * i + q] += v->b[i] * v->exz[j] * dU[q];
+        far_stresslet(m, v, j, i, rho, me, dU);
+        for (int q = 0; q < 3; q++) U[3 * j + q] += v->b[j] * v->exz[i] * dU[q];
+      }
     }
-    if (ch.len) amb_flush(v, i, p, V, &ch, U);
-  }
-  if (!far) return;
-  for (size_t j = i + 1; j < n; j++) {
-    double rho = separation(v, i, j, e), dU[3], me[2] = {-e[0], -e[1]};
-    if (v->b[j] == 0.0 || rho < rmax) continue;
-    far_stresslet(m, v, i, j, rho, e, dU);
-    for (int p = 0; p < 3; p++) U[3 * i + p] += v->b[i] * v->exz[j] * dU[p];
-    far_stresslet(m, v, j, i, rho, me, dU);
-    for (int p = 0; p < 3; p++) U[3 * j + p] += v->b[j] * v->exz[i] * dU[p];
   }
 }
 
@@ -375,14 +442,14 @@ static int ambient(const fib_mobility *m, const double *r, double *U) {
   }
   if (!any) return FIB_SUCCESS;
   if (m->threads <= 1) {
-    for (size_t i = 0; i < n; i++) amb_row(m, &v, i, U);
+    amb_rows(m, &v, 0, n, U);
     return FIB_SUCCESS;
   }
 #pragma omp parallel num_threads(m->threads)
   {
     int t = omp_get_thread_num();
     double *Ut = thread_out(m, t, U);
-    for (size_t i = m->split[t]; i < m->split[t + 1]; i++) amb_row(m, &v, i, Ut);
+    amb_rows(m, &v, m->split[t], m->split[t + 1], Ut);
   }
   thread_reduce(m, U);
   return FIB_SUCCESS;

@@ -103,13 +103,16 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
  * j is the contracted height; fib_slit_contraction: that block.
  * fib_slit_kernels (per instruction set, lib/slit_kernels.c; _current follows
  * fib_pair_kernels_current):
- *   contract: V[q][k] (NR x NZ, caller-owned) = sum_j c[j][q][k] T_j;
+ *   contract: V_r[q][k] (NR x NZ each, caller-owned, distinct) = sum_j
+ *     c[j][q][k] T_r[j] for the FIB_SLIT_ROWS height vectors T_r;
  *   chunk: out[s][l] (ns x FIB_SLIT_CHUNK, ns = 5 or 6, caller-owned) =
  *     sum_{q,k} V_s[q][k] T_q(t(rho_l)) T_k(z_l) for ns contractions V[ns][NR NZ]
- *     of panel p (table of width h) and the pairs l < len <= FIB_SLIT_CHUNK
- *     (rho[l] in panel p, T[l][k] their other bead's height vectors).
+ *     of panel p (table of width h) and FIB_SLIT_CHUNK pairs l, one a vector
+ *     lane (rho[l] in panel p, T[k][l] their other bead's height vectors); all
+ *     lanes are computed (finite inputs), len (<= FIB_SLIT_CHUNK) is unused.
  * Nothing allocates. */
 #define FIB_SLIT_CHUNK 8
+#define FIB_SLIT_ROWS 4
 #define FIB_SLIT_CT_DOUBLES (11 * FIB_SLIT_PANELS * FIB_SLIT_NZ * FIB_SLIT_NR * FIB_SLIT_NZ)
 int fib_slit_panel(const double *tab, double rho);
 int fib_slit_contraction_slot(int s, int over_source);
@@ -117,7 +120,7 @@ void fib_slit_contraction_tables(const double *tab, double *ct);
 const double *fib_slit_contraction(const double *ct, int s, int p, int over_source);
 typedef struct fib_slit_kernels {
   const char *isa;
-  void (*contract)(const double *c, const double *T, double *V);
+  void (*contract)(const double *c, const double *const *T, double *const *V);
   void (*chunk)(double h, int p, int ns, const double *V, int len, const double *rho, const double *T, double *out);
 } fib_slit_kernels;
 extern const fib_slit_kernels fib_slit_kernels_scalar, fib_slit_kernels_avx2, fib_slit_kernels_avx512;
