@@ -25,7 +25,7 @@
  * by panel: the table contracted with each row bead's height (the group
  * sharing the table's loads), then the row's pairs of that panel
  * FIB_SLIT_CHUNK at a time, one a vector lane (lib/slit.h, fib_slit_kernels):
- * 5 NZ NR multiply-adds a pair instead of fib_slit_eval's 4 NR NZ^2 per scalar. */
+ * 5 NR (NZ + 1) multiply-adds a pair instead of fib_slit_eval's 4 NR NZ^2. */
 #include <math.h>
 #include <omp.h>
 #include <stdint.h>

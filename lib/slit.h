@@ -92,8 +92,9 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
 
 /* The same factored for the rung's pass, per target row i and rho panel p:
  * the table contracted once with the row's height vector T = T(z_i), then per
- * source the other height and rho (NZ NR per scalar and pair instead of
- * 4 NR NZ^2; the result differs from fib_slit_eval by rounding only).
+ * source the other height and rho (NR (NZ + 1) per scalar and pair instead of
+ * fib_slit_eval's 4 NR NZ^2 for four; the result differs from fib_slit_eval by
+ * rounding only).
  * fib_slit_panel: the rho panel of rho (clamped to the last).
  * fib_slit_contraction_tables: ct[FIB_SLIT_CT_DOUBLES] (caller-owned, 2.5 MB)
  * = the table reordered for the contractions: per scalar s, height slot

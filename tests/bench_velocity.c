@@ -91,7 +91,8 @@ int main(int argc, char **argv) {
     for (size_t c = 0; c < nN; c++) {
       size_t n = Ns[c];
       if (strcmp(T->name, "lub") == 0 && n > 400) continue; /* dense O(N^3) solve */
-      /* ~1 us a pair (its table contractions, mobility and stresslet): ~4 s an evaluation at 2000 */
+      /* ~0.5 us a pair (40 ms an evaluation at 400, its table contractions for the
+       * mobility and the stresslet): ~1 s an evaluation at 2000 */
       if (strcmp(T->name, "rpy-slit") == 0 && n > 400) continue;
       bench_case bc;
       if (case_alloc(&bc, T, n, &flow)) return 1;
