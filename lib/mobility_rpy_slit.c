@@ -179,7 +179,7 @@ enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR, L = FIB_SLIT_CHUNK };
 static void mob_flush(const fib_mobility *m, const slit_view *v, size_t i, int p, const double *V, chunk *ch,
                       const double *F, double *U, double *M) {
   double out[5 * L], R[9], mu = 1.0 / (6.0 * m->a);
-  fib_slit_kernels_current()->chunk(v->tab[0], p, 5, V, ch->len, ch->rho, ch->T, out);
+  fib_slit_kernels_current()->chunk(v->tab[0], p, 5, V, ch->rho, ch->T, out);
   for (int l = 0; l < ch->len; l++) {
     size_t j = ch->j[l];
     /* Y(zi, zj) = -X(zj, zi): slot 3 is X with the row as the source */
@@ -354,7 +354,7 @@ static void far_stresslet(const fib_mobility *m, const slit_view *v, size_t i, s
 
 static void amb_flush(const slit_view *v, size_t i, int p, const double *V, chunk *ch, double *U) {
   double out[6 * L];
-  fib_slit_kernels_current()->chunk(v->tab[0], p, 6, V, ch->len, ch->rho, ch->T, out);
+  fib_slit_kernels_current()->chunk(v->tab[0], p, 6, V, ch->rho, ch->T, out);
   for (int l = 0; l < ch->len; l++) {
     size_t j = ch->j[l];
     const double *e = ch->e[l];

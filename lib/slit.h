@@ -109,8 +109,8 @@ void fib_slit_eval(const double *tab, double rho, const double *Ti, const double
  *   chunk: out[s][l] (ns x FIB_SLIT_CHUNK, ns = 5 or 6, caller-owned) =
  *     sum_{q,k} V_s[q][k] T_q(t(rho_l)) T_k(z_l) for ns contractions V[ns][NR NZ]
  *     of panel p (table of width h) and FIB_SLIT_CHUNK pairs l, one a vector
- *     lane (rho[l] in panel p, T[k][l] their other bead's height vectors); all
- *     lanes are computed (finite inputs), len (<= FIB_SLIT_CHUNK) is unused.
+ *     lane (rho[l] in panel p, T[k][l] their other bead's height vectors; every
+ *     lane is computed, so the caller's unused lanes need finite inputs).
  * Nothing allocates. */
 #define FIB_SLIT_CHUNK 8
 #define FIB_SLIT_ROWS 4
@@ -122,7 +122,7 @@ const double *fib_slit_contraction(const double *ct, int s, int p, int over_sour
 typedef struct fib_slit_kernels {
   const char *isa;
   void (*contract)(const double *c, const double *const *T, double *const *V);
-  void (*chunk)(double h, int p, int ns, const double *V, int len, const double *rho, const double *T, double *out);
+  void (*chunk)(double h, int p, int ns, const double *V, const double *rho, const double *T, double *out);
 } fib_slit_kernels;
 extern const fib_slit_kernels fib_slit_kernels_scalar, fib_slit_kernels_avx2, fib_slit_kernels_avx512;
 const fib_slit_kernels *fib_slit_kernels_current(void);

@@ -43,10 +43,8 @@ static void ISA(contract)(const double *c, const double *const *T, double *const
   }
 }
 
-static void ISA(chunk)(double h, int p, int ns, const double *V, int len, const double *rho, const double *T,
-                       double *out) {
+static void ISA(chunk)(double h, int p, int ns, const double *V, const double *rho, const double *T, double *out) {
   double Tr[NR][L], t2[L];
-  (void)len; /* every lane is computed; the caller reads the first len */
   /* the rho basis of all lanes at once (each pair its own rho) */
 #pragma omp simd
   for (int l = 0; l < L; l++) {
