@@ -18,6 +18,7 @@
 #include <string.h>
 #include "fib_status.h"
 #include "slit.h"
+#include "pair_dispatch.h"
 
 typedef long double ld;
 
@@ -481,69 +482,43 @@ int fib_slit_panel(const double *tab, double rho) {
   return p >= FIB_SLIT_PANELS ? FIB_SLIT_PANELS - 1 : (p < 0 ? 0 : p);
 }
 
-void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS };
+int fib_slit_contraction_slot(int s, int over_source) {
+  /* A, B, Z are symmetric to the last bit (the build averages c[m][n] and
+   * c[n][m]): one slot serves both heights */
+  static const int tgt[FIB_SLIT_NS] = {0, 1, 3, 2, 5, 7, 9};
+  return tgt[s] + (over_source && !RECIP[s]);
+}
+
+void fib_slit_contraction_tables(const double *tab, double *ct) {
+  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NP = FIB_SLIT_PANELS, NW = NZ * NR };
   const size_t per_q = (size_t)NZ * NZ, per_p = (size_t)NR * per_q, per_s = (size_t)NP * per_p;
-  for (int s = s0; s < s1; s++) {
-    int odd = ODD[s];
-    const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
-    /* W[s][m][q]: q innermost, the pair loop's vector direction */
-    for (int q = 0; q < NR; q++)
-      for (int m = 0; m < NZ; m++) {
-        const double *row = c + (size_t)q * per_q + (size_t)m * NZ;
-        double acc = 0.0;
-        for (int n = (m + odd) & 1; n < NZ; n += 2) acc += row[n] * Tj[n];
-        W[((size_t)s * NZ + (size_t)m) * NR + (size_t)q] = acc;
+  for (int s = 0; s < FIB_SLIT_NS; s++)
+    for (int os = 0; os <= !RECIP[s]; os++)
+      for (int p = 0; p < NP; p++) {
+        const double *c = tab + 4 + (size_t)s * per_s + (size_t)p * per_p;
+        double *t = ct + ((size_t)fib_slit_contraction_slot(s, os) * NP + (size_t)p) * NZ * NW;
+        for (int q = 0; q < NR; q++)
+          for (int m = 0; m < NZ; m++)
+            for (int n = 0; n < NZ; n++) {
+              /* the contracted height outermost: [j][q][k] */
+              int jj = os ? n : m, k = os ? m : n;
+              t[(size_t)jj * NW + (size_t)q * NZ + (size_t)k] = c[(size_t)q * per_q + (size_t)m * NZ + (size_t)n];
+            }
       }
-  }
 }
 
-void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
-                              const double *Wi, const double *Wj, double S[5]) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
-  double u = rho / tab[0];
-  int p = fib_slit_panel(tab, rho);
-  double Tr[NR], Pi[NW], Pj[NW];
-  cheb(2.0 * (u - p) - 1.0, NR, Tr);
-  /* S[s] = sum_{m,q} T_m(z_i) T_q(t_rho) W_j[s][m][q]: one dot product of length
-   * NZ NR per scalar against the outer product, reduced in vector lanes */
-  for (int m = 0; m < NZ; m++)
-    for (int q = 0; q < NR; q++) {
-      Pi[m * NR + q] = Ti[m] * Tr[q];
-      Pj[m * NR + q] = Tj[m] * Tr[q];
-    }
-  static const int slot[4] = {0, 1, 2, 4};
-  for (int s = 0; s < 4; s++) {
-    const double *w = Wj + (size_t)s * NW;
-    double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
-    S[slot[s]] = acc;
-  }
-  /* Y(zi, zj) = -X(zj, zi): the target's own contraction of the X table */
-  const double *w = Wi + (size_t)FIB_SLIT_X * NW;
-  double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-  for (int k = 0; k < NW; k++) acc += Pj[k] * w[k];
-  S[3] = -acc;
+const double *fib_slit_contraction(const double *ct, int s, int p, int over_source) {
+  enum { NW = FIB_SLIT_NZ * FIB_SLIT_NR };
+  return ct + ((size_t)fib_slit_contraction_slot(s, over_source) * FIB_SLIT_PANELS + (size_t)p) * FIB_SLIT_NZ * NW;
 }
 
-void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
-                                        double PQW[3]) {
-  enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, NW = NZ * NR };
-  double u = rho / tab[0];
-  int p = fib_slit_panel(tab, rho);
-  double Tr[NR], Pi[NW];
-  cheb(2.0 * (u - p) - 1.0, NR, Tr);
-  for (int m = 0; m < NZ; m++)
-    for (int q = 0; q < NR; q++) Pi[m * NR + q] = Ti[m] * Tr[q];
-  for (int s = 0; s < 3; s++) {
-    const double *w = Wj + (size_t)(FIB_SLIT_P + s) * NW;
-    double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-    for (int k = 0; k < NW; k++) acc += Pi[k] * w[k];
-    PQW[s] = acc;
-  }
+const fib_slit_kernels *fib_slit_kernels_current(void) {
+  const char *isa = fib_pair_kernels_current()->isa;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (strcmp(isa, "avx512") == 0) return &fib_slit_kernels_avx512;
+  if (strcmp(isa, "avx2") == 0) return &fib_slit_kernels_avx2;
+#endif
+  return &fib_slit_kernels_scalar;
 }
 
 void fib_slit_block(const double S[5], const double e[2], double R[9]) {

@@ -90,19 +90,42 @@ void fib_slit_cheb_z(const double *tab, double z, double T[FIB_SLIT_NZ]);
  * nonzero parity); nothing allocates. */
 void fib_slit_eval(const double *tab, double rho, const double *Ti, const double *Tj, double S[5]);
 
-/* The same by a source contraction made once per bead and panel (the rung's
- * pass: its cost moves from 4 NR NZ^2 per pair to 5 NR NZ per pair plus
- * 2 NR NZ^2 per bead and panel in use).  fib_slit_panel: the rho panel of rho
- * (clamped to the last).  fib_slit_contract: W[4 NR NZ] (caller-owned) =
- * sum_n c[s][p][q][m][n] T_n(z_j) for panel p and the source vector Tj.
- * fib_slit_eval_contracted: S[5] as fib_slit_eval for rho in the panel of
- * Wi and Wj, the contractions of the target's and the source's vectors Ti, Tj
- * (Wi gives Y). */
-#define FIB_SLIT_W_DOUBLES (FIB_SLIT_NS * FIB_SLIT_NR * FIB_SLIT_NZ)
+/* The same factored for the rung's pass, per target row i and rho panel p:
+ * the table contracted once with the row's height vector T = T(z_i), then per
+ * source the other height and rho (NR (NZ + 1) per scalar and pair instead of
+ * fib_slit_eval's 4 NR NZ^2 for four; the result differs from fib_slit_eval by
+ * rounding only).
+ * fib_slit_panel: the rho panel of rho (clamped to the last).
+ * fib_slit_contraction_tables: ct[FIB_SLIT_CT_DOUBLES] (caller-owned, 2.5 MB)
+ * = the table reordered for the contractions: per scalar s, height slot
+ * (over_source = 0: the target's, X and the stresslet of targets i; 1: the
+ * source's, Y = -X(zj, zi) and the stresslet of source i on targets j; A, B, Z
+ * share one) and panel p, the NZ x NR x NZ block c[j][q][k] whose first index
+ * j is the contracted height; fib_slit_contraction: that block.
+ * fib_slit_kernels (per instruction set, lib/slit_kernels.c; _current follows
+ * fib_pair_kernels_current):
+ *   contract: V_r[q][k] (NR x NZ each, caller-owned, distinct) = sum_j
+ *     c[j][q][k] T_r[j] for the FIB_SLIT_ROWS height vectors T_r;
+ *   chunk: out[s][l] (ns x FIB_SLIT_CHUNK, ns = 5 or 6, caller-owned) =
+ *     sum_{q,k} V_s[q][k] T_q(t(rho_l)) T_k(z_l) for ns contractions V[ns][NR NZ]
+ *     of panel p (table of width h) and FIB_SLIT_CHUNK pairs l, one a vector
+ *     lane (rho[l] in panel p, T[k][l] their other bead's height vectors; every
+ *     lane is computed, so the caller's unused lanes need finite inputs).
+ * Nothing allocates. */
+#define FIB_SLIT_CHUNK 8
+#define FIB_SLIT_ROWS 4
+#define FIB_SLIT_CT_DOUBLES (11 * FIB_SLIT_PANELS * FIB_SLIT_NZ * FIB_SLIT_NR * FIB_SLIT_NZ)
 int fib_slit_panel(const double *tab, double rho);
-void fib_slit_contract(const double *tab, int p, int s0, int s1, const double *Tj, double *W);
-void fib_slit_eval_contracted(const double *tab, double rho, const double *Ti, const double *Tj,
-                              const double *Wi, const double *Wj, double S[5]);
+int fib_slit_contraction_slot(int s, int over_source);
+void fib_slit_contraction_tables(const double *tab, double *ct);
+const double *fib_slit_contraction(const double *ct, int s, int p, int over_source);
+typedef struct fib_slit_kernels {
+  const char *isa;
+  void (*contract)(const double *c, const double *const *T, double *const *V);
+  void (*chunk)(double h, int p, int ns, const double *V, const double *rho, const double *T, double *out);
+} fib_slit_kernels;
+extern const fib_slit_kernels fib_slit_kernels_scalar, fib_slit_kernels_avx2, fib_slit_kernels_avx512;
+const fib_slit_kernels *fib_slit_kernels_current(void);
 
 /* The 3 x 3 block R (row-major, target row, source column) from the scalars
  * S[5] = A, B, X, Y, Z and the in-plane unit direction e[2] (target minus
@@ -126,13 +149,11 @@ void fib_slit_block(const double S[5], const double e[2], double R[9]);
  * fib_slit_direct_stresslet: PQW[3] = P, Q, W of the correction (bottom_only = 0:
  * slit minus both single-wall images) or of the bottom wall's reflection alone
  * (bottom_only = 1, the oracle against lib/wall_kernels.h; panels then on the
- * decay z + z0); same contract as fib_slit_direct.  fib_slit_eval_stresslet and
- * fib_slit_eval_stresslet_contracted: the table's P, Q, W as fib_slit_eval and
- * fib_slit_eval_contracted (Wj the source's contraction of slots 4..7). */
+ * decay z + z0); same contract as fib_slit_direct.  fib_slit_eval_stresslet:
+ * the table's P, Q, W as fib_slit_eval (the rung's pass: fib_slit_kernels on
+ * slots FIB_SLIT_P..FIB_SLIT_W). */
 int fib_slit_direct_stresslet(double h, double a, double rho, double z, double z0, int nodes, double kfac,
                               int bottom_only, double PQW[3]);
 void fib_slit_eval_stresslet(const double *tab, double rho, const double *Ti, const double *Tj, double PQW[3]);
-void fib_slit_eval_stresslet_contracted(const double *tab, double rho, const double *Ti, const double *Wj,
-                                        double PQW[3]);
 
 #endif
