@@ -31,16 +31,7 @@
 #undef fib_wall_stresslet_xz_raw
 #undef fib_wall_stresslet_xz2_raw
 
-#if defined(FIB_ISA_AVX512)
-#define ISA(name) name##_avx512
-#define ISA_NAME "avx512"
-#elif defined(FIB_ISA_AVX2)
-#define ISA(name) name##_avx2
-#define ISA_NAME "avx2"
-#else
-#define ISA(name) name##_scalar
-#define ISA_NAME "scalar"
-#endif
+#include "isa_variant.h"
 
 #define INLINE static inline __attribute__((always_inline))
 

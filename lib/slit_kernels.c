@@ -3,16 +3,7 @@
  * (the Makefile's ISA_VARIANTS; the plain object is generic x86-64). */
 #include "slit.h"
 
-#if defined(FIB_ISA_AVX512)
-#define ISA(name) name##_avx512
-#define ISA_NAME "avx512"
-#elif defined(FIB_ISA_AVX2)
-#define ISA(name) name##_avx2
-#define ISA_NAME "avx2"
-#else
-#define ISA(name) name##_scalar
-#define ISA_NAME "scalar"
-#endif
+#include "isa_variant.h"
 
 enum { NZ = FIB_SLIT_NZ, NR = FIB_SLIT_NR, L = FIB_SLIT_CHUNK, NW = NZ * NR };
 
