@@ -73,12 +73,11 @@ INLINE void rpy_fg(double r2, double a, double inva, double *f, double *gp) {
   *gp = ok * (far * gf + (1.0 - far) * gn) * inv2;
 }
 
-/* The wall block F1..F5 (pair_kernels.h) for the image vector (Rx, Ry, Rz =
- * z_i + z_j) and source height zj, applied to both directions:
- * (ui) += dM_ij Fj, (uj) += dM_ij^T Fi. */
-INLINE void wall_pair(double Rx, double Ry, double Rz, double zj, double a, double fjx, double fjy,
-                      double fjz, double fix, double fiy, double fiz, double *uix, double *uiy,
-                      double *uiz, double *ujx, double *ujy, double *ujz) {
+/* The image unit vector e = R/|R| and the five coefficients F1..F5 of the
+ * Rotne-Prager-Blake wall block (pair_kernels.h) for the image vector (Rx, Ry,
+ * Rz = z_i + z_j) and source height zj: the one body behind the mobility pass
+ * (wall_pair) and the dense assembly (wall_block9). */
+INLINE void wall_coeffs(double Rx, double Ry, double Rz, double zj, double a, double e[3], double F[5]) {
   const double inv = 1.0 / sqrt(Rx * Rx + Ry * Ry + Rz * Rz);
   const double ex = Rx * inv, ey = Ry * inv, ez = Rz * inv;
   const double s = a * inv, q = zj * inv, w = ez - q;
@@ -90,6 +89,26 @@ INLINE void wall_pair(double Rx, double Ry, double Rz, double zj, double a, doub
                            10.0 * ez * (2.0 - 7.0 * ez2) * s5);
   const double F4 = 0.5 * (3.0 * q * s - 10.0 * ez * s5);
   const double F5 = -(3.0 * q * q * s + 3.0 * ez2 * s3 + (2.0 - 15.0 * ez2) * s5);
+  e[0] = ex;
+  e[1] = ey;
+  e[2] = ez;
+  F[0] = F1;
+  F[1] = F2;
+  F[2] = F3;
+  F[3] = F4;
+  F[4] = F5;
+}
+
+/* The wall block F1..F5 (pair_kernels.h) for the image vector (Rx, Ry, Rz =
+ * z_i + z_j) and source height zj, applied to both directions:
+ * (ui) += dM_ij Fj, (uj) += dM_ij^T Fi. */
+INLINE void wall_pair(double Rx, double Ry, double Rz, double zj, double a, double fjx, double fjy,
+                      double fjz, double fix, double fiy, double fiz, double *uix, double *uiy,
+                      double *uiz, double *ujx, double *ujy, double *ujz) {
+  double e[3], F[5];
+  wall_coeffs(Rx, Ry, Rz, zj, a, e, F);
+  const double ex = e[0], ey = e[1], ez = e[2];
+  const double F1 = F[0], F2 = F[1], F3 = F[2], F4 = F[3], F5 = F[4];
   const double eFj = ex * fjx + ey * fjy + ez * fjz, eFi = ex * fix + ey * fiy + ez * fiz;
   const double ci = F2 * eFj + F3 * fjz, cj = F2 * eFi + F4 * fiz;
   *uix += F1 * fjx + ex * ci;
@@ -304,17 +323,10 @@ static void ISA(st)(const fib_soa *v, const double *exz, double a, double h, int
 INLINE void wall_block9(double Rx, double Ry, double Rz, double zj, double a, double sz, double *b00,
                         double *b01, double *b02, double *b10, double *b11, double *b12, double *b20,
                         double *b21, double *b22) {
-  const double inv = 1.0 / sqrt(Rx * Rx + Ry * Ry + Rz * Rz);
-  const double ex = Rx * inv, ey = Ry * inv, ez = Rz * inv;
-  const double s = a * inv, q = zj * inv, w = ez - q;
-  const double s2 = s * s, s3 = s2 * s, s5 = s3 * s2, ez2 = ez * ez;
-  const double a3 = 1.0 - 5.0 * ez2;
-  const double F1 = -0.25 * (3.0 * (1.0 + 2.0 * q * w) * s + 2.0 * (1.0 - 3.0 * ez2) * s3 - 2.0 * a3 * s5);
-  const double F2 = -0.25 * (3.0 * (1.0 - 6.0 * q * w) * s - 6.0 * a3 * s3 + 10.0 * (1.0 - 7.0 * ez2) * s5);
-  const double F3 = 0.5 * (3.0 * q * (1.0 - 6.0 * ez * w) * s - 6.0 * ez * a3 * s3 +
-                           10.0 * ez * (2.0 - 7.0 * ez2) * s5);
-  const double F4 = 0.5 * (3.0 * q * s - 10.0 * ez * s5);
-  const double F5 = -(3.0 * q * q * s + 3.0 * ez2 * s3 + (2.0 - 15.0 * ez2) * s5);
+  double e[3], F[5];
+  wall_coeffs(Rx, Ry, Rz, zj, a, e, F);
+  const double ex = e[0], ey = e[1], ez = e[2], ez2 = ez * ez;
+  const double F1 = F[0], F2 = F[1], F3 = F[2], F4 = F[3], F5 = F[4];
   const double gx = F2 * ex, gy = F2 * ey;
   *b00 += F1 + gx * ex;
   *b01 += gx * ey;
