@@ -149,3 +149,50 @@ void fib_lub_wall_exact(double eps, double W[FIB_LUB_WALL_N]) {
   series_geom g = geometry(2.0 * eps);
   W[FIB_LUB_W_ZROT] = series(FIB_LUB_XC11, &g) - series(FIB_LUB_XC12, &g);
 }
+
+/* D[144] = the 12 x 12 FT two-sphere resistance (or mobility-inverse) block with the
+ * ten scalar coefficients X[10] (Jeffrey & Onishi 1984 normalisation: A-type by
+ * 6 pi eta a, B-type by 4 pi eta a^2, C-type by 8 pi eta a^3; eta = 1/pi), local
+ * order (Omega_i, Omega_j, U_i, U_j), d the unit vector from bead i (1) to j (2). */
+void fib_lub_pair_matrix(double a, const double X[FIB_LUB_PAIR_N], const double d[3], double D[144]) {
+  const double cA = 6.0 * a, cB = 4.0 * a * a, cC = 8.0 * a * a * a;
+  const double E[9] = {0.0, d[2], -d[1], -d[2], 0.0, d[0], d[1], -d[0], 0.0}; /* eps.d */
+  for (int p = 0; p < 3; p++)
+    for (int q = 0; q < 3; q++) {
+      double dd = d[p] * d[q], tr = (p == q ? 1.0 : 0.0) - dd;
+      double A11 = cA * (X[FIB_LUB_XA11] * dd + X[FIB_LUB_YA11] * tr);
+      double A12 = cA * (X[FIB_LUB_XA12] * dd + X[FIB_LUB_YA12] * tr);
+      double C11 = cC * (X[FIB_LUB_XC11] * dd + X[FIB_LUB_YC11] * tr);
+      double C12 = cC * (X[FIB_LUB_XC12] * dd + X[FIB_LUB_YC12] * tr);
+      double B11 = cB * X[FIB_LUB_YB11] * E[3 * p + q], B12 = cB * X[FIB_LUB_YB12] * E[3 * p + q];
+      /* T_alpha = B_ab U_b with B22 = -B11, B21 = -B12 (equal spheres, ref 5.1) */
+      const double Bab[2][2] = {{B11, B12}, {-B12, -B11}};
+      const double Cab[2][2] = {{C11, C12}, {C12, C11}}, Aab[2][2] = {{A11, A12}, {A12, A11}};
+      for (int al = 0; al < 2; al++)
+        for (int be = 0; be < 2; be++) {
+          int Po = 3 * al + p, Qo = 3 * be + q, Pu = 6 + 3 * al + p, Qu = 6 + 3 * be + q;
+          D[12 * Po + Qo] = Cab[al][be];
+          D[12 * Pu + Qu] = Aab[al][be];
+          D[12 * Po + Qu] = Bab[al][be];                       /* torque on al from U of be */
+          D[12 * (6 + 3 * be + q) + 3 * al + p] = Bab[al][be]; /* force on be from Omega of al */
+        }
+    }
+}
+
+
+void fib_lub_strain_drive(double a, double gx, double gy, double hy, const double d[3],
+                          const double E[9], double G[12]) {
+  double Ed[3], dEd = 0.0;
+  for (int p = 0; p < 3; p++) {
+    Ed[p] = E[3 * p] * d[0] + E[3 * p + 1] * d[1] + E[3 * p + 2] * d[2];
+    dEd += d[p] * Ed[p];
+  }
+  const double cG = 4.0 * a * a, cH = 8.0 * a * a * a;
+  const double dxE[3] = {d[1] * Ed[2] - d[2] * Ed[1], d[2] * Ed[0] - d[0] * Ed[2], d[0] * Ed[1] - d[1] * Ed[0]};
+  for (int p = 0; p < 3; p++) {
+    double F = cG * (gx * dEd * d[p] + 2.0 * gy * (Ed[p] - dEd * d[p]));
+    G[p] = G[3 + p] = 2.0 * cH * hy * dxE[p];
+    G[6 + p] = F;
+    G[9 + p] = -F;
+  }
+}

@@ -165,4 +165,19 @@ int fib_lub_pair_invert(const double in[FIB_LUB_PAIR_N], double out[FIB_LUB_PAIR
  * (clamped to [FIB_LUB_GAP_MIN, FIB_LUB_WALL_EPS_MAX]). */
 void fib_lub_wall_exact(double eps, double W[FIB_LUB_WALL_N]);
 
+/* D[144] = the 12 x 12 FT two-sphere resistance (or mobility-inverse) block with the ten
+ * scalar coefficients X[10] (Jeffrey & Onishi 1984 normalisation: A-type by 6 pi eta a,
+ * B-type by 4 pi eta a^2, C-type by 8 pi eta a^3; eta = 1/pi), local order (Omega_i,
+ * Omega_j, U_i, U_j), d the unit vector from sphere i (1) to j (2); row-major, overwritten.
+ * Used by the lub and multipole rungs for their near-field corrections. */
+void fib_lub_pair_matrix(double a, const double X[FIB_LUB_PAIR_N], const double d[3], double D[144]);
+/* G[12] = the hydrodynamic torques and forces (T_i, T_j, F_i, F_j) on two equal spheres
+ * translating with the ambient velocity at their centres, not rotating, in the pure strain
+ * E[9] (row-major, traceless symmetric), from the three combinations gx = X^G_11 - X^G_12,
+ * gy = Y^G_11 - Y^G_12, hy = Y^H_11 + Y^H_12 (convention at fib_lub_strain_index):
+ *   F_i = 4 pi eta a^2 [gx (d.E.d) d + 2 gy (E.d - (d.E.d) d)],  F_j = -F_i,
+ *   T_i = T_j = 8 pi eta a^3 2 hy d x (E.d)      (eta = 1/pi; Kim & Karrila 1991, 11.3). */
+void fib_lub_strain_drive(double a, double gx, double gy, double hy, const double d[3],
+                          const double E[9], double G[12]);
+
 #endif

@@ -8,7 +8,8 @@
 #include "pair_dispatch.h"
 
 extern const fib_mobility_type fib_mobility_free_draining, fib_mobility_rpy, fib_mobility_rpy_wall1,
-    fib_mobility_rpy_wall2, fib_mobility_rpy_slit, fib_mobility_lub;
+    fib_mobility_rpy_wall2, fib_mobility_rpy_slit, fib_mobility_lub,
+    fib_mobility_multipole;
 
 /* Cheapest first; adding a rung adds one line here (style.md). */
 const fib_mobility_type *const fib_mobility_registry[] = {
@@ -18,6 +19,7 @@ const fib_mobility_type *const fib_mobility_registry[] = {
     &fib_mobility_rpy_wall2,
     &fib_mobility_rpy_slit,
     &fib_mobility_lub,
+    &fib_mobility_multipole,
     NULL,
 };
 

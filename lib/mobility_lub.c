@@ -258,35 +258,6 @@ static int small_inverse(int k, double *A) {
   return FIB_SUCCESS;
 }
 
-/* D[144] = the 12 x 12 FT two-sphere resistance (or mobility-inverse) block with the
- * ten scalar coefficients X[10] (Jeffrey & Onishi 1984 normalisation: A-type by
- * 6 pi eta a, B-type by 4 pi eta a^2, C-type by 8 pi eta a^3; eta = 1/pi), local
- * order (Omega_i, Omega_j, U_i, U_j), d the unit vector from bead i (1) to j (2). */
-static void pair_matrix(double a, const double X[FIB_LUB_PAIR_N], const double d[3], double D[144]) {
-  const double cA = 6.0 * a, cB = 4.0 * a * a, cC = 8.0 * a * a * a;
-  const double E[9] = {0.0, d[2], -d[1], -d[2], 0.0, d[0], d[1], -d[0], 0.0}; /* eps.d */
-  for (int p = 0; p < 3; p++)
-    for (int q = 0; q < 3; q++) {
-      double dd = d[p] * d[q], tr = (p == q ? 1.0 : 0.0) - dd;
-      double A11 = cA * (X[FIB_LUB_XA11] * dd + X[FIB_LUB_YA11] * tr);
-      double A12 = cA * (X[FIB_LUB_XA12] * dd + X[FIB_LUB_YA12] * tr);
-      double C11 = cC * (X[FIB_LUB_XC11] * dd + X[FIB_LUB_YC11] * tr);
-      double C12 = cC * (X[FIB_LUB_XC12] * dd + X[FIB_LUB_YC12] * tr);
-      double B11 = cB * X[FIB_LUB_YB11] * E[3 * p + q], B12 = cB * X[FIB_LUB_YB12] * E[3 * p + q];
-      /* T_alpha = B_ab U_b with B22 = -B11, B21 = -B12 (equal spheres, ref 5.1) */
-      const double Bab[2][2] = {{B11, B12}, {-B12, -B11}};
-      const double Cab[2][2] = {{C11, C12}, {C12, C11}}, Aab[2][2] = {{A11, A12}, {A12, A11}};
-      for (int al = 0; al < 2; al++)
-        for (int be = 0; be < 2; be++) {
-          int Po = 3 * al + p, Qo = 3 * be + q, Pu = 6 + 3 * al + p, Qu = 6 + 3 * be + q;
-          D[12 * Po + Qo] = Cab[al][be];
-          D[12 * Pu + Qu] = Aab[al][be];
-          D[12 * Po + Qu] = Bab[al][be];                       /* torque on al from U of be */
-          D[12 * (6 + 3 * be + q) + 3 * al + p] = Bab[al][be]; /* force on be from Omega of al */
-        }
-    }
-}
-
 /* Xf[10] = the resistance functions of the far-field model's two-body restriction
  * (RPY inverted mode by mode) at s = r/a. */
 static int pair_far(double s, double Xf[FIB_LUB_PAIR_N]) {
@@ -315,7 +286,7 @@ static int pair_block(const fib_mobility *m, const lub_view *v, size_t i, size_t
     for (int k = 0; k < FIB_LUB_PAIR_N; k++) dX[k] = w * (X[k] - Xf[k]);
   }
   for (int p = 0; p < 3; p++) d[p] /= r; /* unit vector from bead i (1) to j (2) */
-  pair_matrix(a, dX, d, D);
+  fib_lub_pair_matrix(a, dX, d, D);
   for (int p = 0; p < 3; p++) {
     gi[p] = 3 * i + (size_t)p;
     gi[3 + p] = 3 * j + (size_t)p;
@@ -344,22 +315,10 @@ static int pair_block(const fib_mobility *m, const lub_view *v, size_t i, size_t
 static void pair_strain(double a, double s, double w, const double d[3], const double Xf[FIB_LUB_PAIR_N],
                         const double Ec[9], const double Ei[9], const double Ej[9], double bb,
                         double G[12]) {
-  double Gx[FIB_LUB_STRAIN_N], Rf[144], W[12], Ed[3], dEd = 0.0, nd[3], al, be;
+  double Gx[FIB_LUB_STRAIN_N], Rf[144], W[12], nd[3], al, be;
   fib_lub_strain_exact(s - 2.0, Gx);
-  for (int p = 0; p < 3; p++) {
-    Ed[p] = Ec[3 * p] * d[0] + Ec[3 * p + 1] * d[1] + Ec[3 * p + 2] * d[2];
-    dEd += d[p] * Ed[p];
-  }
-  const double cG = 4.0 * a * a, cH = 8.0 * a * a * a;
-  const double gx = cG * (Gx[FIB_LUB_XG11] - Gx[FIB_LUB_XG12]), gy = 2.0 * cG * (Gx[FIB_LUB_YG11] - Gx[FIB_LUB_YG12]);
-  const double hy = 2.0 * cH * (Gx[FIB_LUB_YH11] + Gx[FIB_LUB_YH12]);
-  const double dxE[3] = {d[1] * Ed[2] - d[2] * Ed[1], d[2] * Ed[0] - d[0] * Ed[2], d[0] * Ed[1] - d[1] * Ed[0]};
-  for (int p = 0; p < 3; p++) {
-    double F = gx * dEd * d[p] + gy * (Ed[p] - dEd * d[p]);
-    G[p] = G[3 + p] = hy * dxE[p];
-    G[6 + p] = F;
-    G[9 + p] = -F;
-  }
+  fib_lub_strain_drive(a, Gx[FIB_LUB_XG11] - Gx[FIB_LUB_XG12], Gx[FIB_LUB_YG11] - Gx[FIB_LUB_YG12],
+                       Gx[FIB_LUB_YH11] + Gx[FIB_LUB_YH12], d, Ec, G);
   /* The far field's two-body disturbance: on i from j (r^ = x_i - x_j = -d), on j
    * from i (r^ = d); the rotlet is even in r^, the stresslet flow odd. */
   const double r = s * a, mu = fib_rpy_stresslet_rot(r, a);
@@ -369,7 +328,7 @@ static void pair_strain(double a, double s, double w, const double d[3], const d
   fib_rpy_stresslet_rot_apply(mu, d, Ei, W + 3);
   fib_rpy_stresslet_apply(al, be, nd, Ej, W + 6);
   fib_rpy_stresslet_apply(al, be, d, Ei, W + 9);
-  pair_matrix(a, Xf, d, Rf);
+  fib_lub_pair_matrix(a, Xf, d, Rf);
   for (int P = 0; P < 12; P++) {
     double acc = 0.0;
     for (int Q = 0; Q < 12; Q++) acc += Rf[12 * P + Q] * W[Q];
