@@ -51,6 +51,14 @@ START_TEST(test_centreline_translates) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
   const char *rung = T->name;
   if ((T->caps & FIB_MOB_WALL1) && !(T->caps & FIB_MOB_WALL2)) return; /* one-wall rung: not a channel */
+  {
+    fib_scene *d = fib_scene_alloc(); /* the defaults: the two-wall channel */
+    char why[256];
+    ck_assert_ptr_nonnull(d);
+    int refused = fib_mobility_accepts(T, d, why, sizeof why) != FIB_SUCCESS;
+    fib_scene_free(d);
+    if (refused) return; /* an unbounded-only rung (multipole) */
+  }
   char rk[64];
   snprintf(rk, sizeof rk, "model.rung=%s", rung);
   const char *kv[] = {"fiber.z0=25", "run.t_end=400", "run.dt_out=20", rk, NULL};

@@ -82,7 +82,8 @@ START_TEST(test_key_table) {
       "fiber.N", "fiber.k", "fiber.l0", "fiber.A", "fiber.x0", "fiber.y0", "fiber.z0",
       "fiber.tilt", "fiber.azimuth", "fiber.initial", "channel.h", "channel.walls", "channel.repulsion",
       "channel.repulsion_range", "flow.type", "flow.vm",
-      "flow.shear_rate", "model.rung", "model.planar", "model.lub_cutoff", "model.lub_wall_cutoff", "run.t_end", "run.dt_out",
+      "flow.shear_rate", "model.rung", "model.planar", "model.lub_cutoff", "model.lub_wall_cutoff",
+      "model.multipole_order", "model.multipole_lub_cutoff", "run.t_end", "run.dt_out",
       "run.output_at", "run.stepper", "run.jacobian", "run.rtol", "run.atol", "run.max_flips", "run.max_steps",
       "run.max_wall_s", "run.threads", "run.min_center_distance", "output.file", NULL};
   const fib_scene_keyinfo *k = fib_scene_keys();
@@ -348,7 +349,7 @@ START_TEST(test_error_messages) {
   ck_assert_str_eq(msg, "model.lub_cutoff = \"6a\": not a number (trailing \"a\")");
   fib_scene_set(S, "model.cutoff", "6", msg, sizeof msg);
   ck_assert_str_eq(msg, "model.cutoff = \"6\": unknown key \"cutoff\" (known: rung, planar, "
-                        "lub_cutoff, lub_wall_cutoff)");
+                        "lub_cutoff, lub_wall_cutoff, multipole_order, multipole_lub_cutoff)");
   fib_scene_set(S, "model.LUB_cutoff", "6", msg, sizeof msg);
   ck_assert_ptr_nonnull(strstr(msg, "did you mean \"lub_cutoff\""));
   /* Control characters never break the one-line rule. */
@@ -666,7 +667,7 @@ END_TEST
 START_TEST(test_value_at) {
   set_ok(S, "fiber.2.z0", "25");
   set_ok(S, "fiber.3.N", "8");
-  const size_t n_keys = 34, n_fiber = 10;
+  const size_t n_keys = 36, n_fiber = 10;
   ck_assert_uint_eq(fib_scene_value_count(S), n_keys + 2 * n_fiber);
   fib_scene_value v;
   ck_assert_int_eq(fib_scene_value_at(S, 0, &v), FIB_SUCCESS);

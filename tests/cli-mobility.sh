@@ -97,7 +97,7 @@ for rung in $("$FIBFLOW" --help | sed -n '/^Rungs/,/^$/p' | awk 'NR > 1 && NF { 
     diag=""
     [ "$walls" = 0 ] && diag=0.33333333333333331
     case $rung in free | rpy) diag=0.33333333333333331 ;; esac # they ignore the walls
-    [ "$rung" = lub ] && diag="" # lubrication changes the self mobility of beads with close neighbours
+    case $rung in lub | multipole) diag="" ;; esac # lubrication (and multipole reflections) change the self mobility of beads with close neighbours
     why="$why$(check_matrix "$out" 3 "$diag")"
     result "$rung-walls$walls" "$why"
   done
