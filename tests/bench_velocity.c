@@ -20,6 +20,7 @@
 #include <time.h>
 #include "fibflow.h"
 #include "bench_util.h"
+#include "multipole_rung.h"
 
 typedef struct bench_case {
   size_t n;
@@ -67,15 +68,19 @@ static const fib_mobility_type *rung_named(const char *name) {
 int main(int argc, char **argv) {
   fib_flow flow = {&fib_flow_poiseuille, 1.0, 0.0, 50.0};
   if (argc > 1 && strncmp(argv[1], "--evals=", 8) == 0) {
-    char name[64];
+    char name[64] = "";
     size_t n;
     unsigned long k;
-    if (sscanf(argv[1] + 8, "%63[^:]:%zu:%lu", name, &n, &k) != 3 || !rung_named(name) || n < 2) {
-      fprintf(stderr, "bench_velocity: --evals=RUNG:N:K with a registered rung, N >= 2\n");
+    int order = 0; /* multipole-LK: the multipole rung at order K */
+    if (sscanf(argv[1] + 8, "%63[^:]:%zu:%lu", name, &n, &k) == 3 && sscanf(name, "multipole-L%d", &order) == 1)
+      name[strlen("multipole")] = 0;
+    if (sscanf(argv[1] + 8, "%*[^:]:%zu:%lu", &n, &k) != 2 || !rung_named(name) || n < 2) {
+      fprintf(stderr, "bench_velocity: --evals=RUNG:N:K with a registered rung (multipole-L1 .. -L4), N >= 2\n");
       return 2;
     }
     bench_case c;
     if (case_alloc(&c, rung_named(name), n, &flow)) return 1;
+    if (order && fib_multipole_set(c.m, order, FIB_MP_LUB_CUTOFF, FIB_MP_LUB_TAPER)) return 2;
     for (unsigned long q = 0; q < k; q++) bench_evaluate(c.m, c.r, c.F, c.U, q);
     case_free(&c);
     return 0;
@@ -94,6 +99,21 @@ int main(int argc, char **argv) {
       /* ~0.5 us a pair (40 ms an evaluation at 400, its table contractions for the
        * mobility and the stresslet): ~1 s an evaluation at 2000 */
       if (strcmp(T->name, "rpy-slit") == 0 && n > 400) continue;
+      if (strcmp(T->name, "multipole") == 0) {
+        /* dense solve of 3 L (L + 2) n unknowns: every order, up to N = 40 (0.3 s at L = 4) */
+        if (n > 40) continue;
+        for (int L = 1; L <= 4; L++) {
+          bench_case bc;
+          if (case_alloc(&bc, T, n, &flow) || fib_multipole_set(bc.m, L, FIB_MP_LUB_CUTOFF, FIB_MP_LUB_TAPER))
+            return 1;
+          double per = bench_seconds_per_eval(bc.m, bc.r, bc.F, bc.U, min_s);
+          printf("%s-L%d,%zu,%.4g,%.4g,%.3g\n", T->name, L, n, 1e6 * per, 0.5 * (double)n * (double)n / per,
+                 per / t_free[c]);
+          fflush(stdout);
+          case_free(&bc);
+        }
+        continue;
+      }
       bench_case bc;
       if (case_alloc(&bc, T, n, &flow)) return 1;
       double per = bench_seconds_per_eval(bc.m, bc.r, bc.F, bc.U, min_s);

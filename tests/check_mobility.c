@@ -271,12 +271,16 @@ START_TEST(test_single_bead) {
   fib_flow fl = poiseuille(1.0);
   fib_mobility *m = make(T, 1, &fl);
   double r[3] = {0.3, -1.2, 17.0}, F[3] = {1.25, -0.7, 3.1}, U[3], M[9];
+  /* multipole reaches Stokes's law through the Cholesky factors of its self block and of
+   * the 6 x 6 resistance: the rounding of two solves, not of one product */
+  const int solves = strcmp(T->name, "multipole") == 0;
+  const double tol = solves ? 16 * DBL_EPSILON : 2 * DBL_EPSILON;
   ck_assert_int_eq(fib_mobility_apply(m, r, F, U), FIB_SUCCESS);
-  for (int p = 0; p < 3; p++) fib_ck_rel(U[p], F[p] / 3.0, 2 * DBL_EPSILON);
+  for (int p = 0; p < 3; p++) fib_ck_rel(U[p], F[p] / 3.0, tol);
   ck_assert_int_eq(fib_mobility_assemble(m, r, M), FIB_SUCCESS);
   for (int p = 0; p < 9; p++) {
-    if (p % 4 == 0) fib_ck_rel(M[p], 1.0 / 3.0, 2 * DBL_EPSILON);
-    else ck_assert(M[p] == 0.0);
+    if (p % 4 == 0) fib_ck_rel(M[p], 1.0 / 3.0, tol);
+    else ck_assert(solves ? fabs(M[p]) <= tol / 3.0 : M[p] == 0.0);
   }
   fib_mobility_free(m);
 }
