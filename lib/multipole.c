@@ -1,5 +1,5 @@
 /* multipole.c -- the induced-force multipole method: blocks, rotations, two spheres
- * (lib/multipole.h; doc/hydrodynamics.md 9).
+ * (lib/multipole.h; doc/hydrodynamics.md 7).
  *
  * Why rotations: the pair series is tabulated for the pair axis along z, where it is
  * sparse (965 entries at L = 4 instead of 13 x 72^2); each pair's block is rotated to the

@@ -2,7 +2,7 @@
  * (lib/mobility_multipole.c).  Not installed, not API.
  *
  * Method (Cichocki, Felderhof, Hinsen, Wajnryb & Blawzdziewicz, J. Chem. Phys. 100, 3780
- * (1994); doc/hydrodynamics.md 9), written as a Galerkin method: each sphere i (radius a)
+ * (1994); doc/hydrodynamics.md 7), written as a Galerkin method: each sphere i (radius a)
  * exerts on the fluid the force density sum_k c_ik phi_k(n) per unit solid angle, phi_k the
  * orthonormal real vector spherical harmonics of total angular momentum 1 <= l <= L, three
  * kinds t per (l, m), index k = 3 (l^2 - 1) + t (2l + 1) + (m + l):

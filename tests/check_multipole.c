@@ -1,5 +1,5 @@
 /* check_multipole.c -- the `multipole` rung (issue 17; lib/multipole.h,
- * lib/mobility_multipole.c, doc/hydrodynamics.md 9) against its oracles:
+ * lib/mobility_multipole.c, doc/hydrodynamics.md 7) against its oracles:
  *   - HYDROLIB (K. Hinsen's Fortran 77 multipole code, github.com/khinsen/HYDROLIB commit
  *     c0e7834; Hinsen, Comput. Phys. Commun. 88, 327, 1995), built and run by
  *     scripts/derive/hydrolib_reference.py: the FT friction matrices of pairs, a triangle and
@@ -220,7 +220,7 @@ END_TEST
  * lib/lub_functions.h, themselves tested against Wilson's tables in tests/check_lub.c).  The
  * truncated method converges to them as L grows: the largest relative error over the ten FT
  * functions and the three strain combinations at s = 2.1, 3, 5 falls with L (table printed
- * and in doc/hydrodynamics.md 9) from L = 2 on, and at s = 5 it is below 1e-3 at L = 4.  With
+ * and in doc/hydrodynamics.md 7) from L = 2 on, and at s = 5 it is below 1e-3 at L = 4.  With
  * lubrication the rung's pair IS the exact pair (the correction replaces the truncated
  * two-body part): its resistance equals the exact functions to 1e-10. */
 START_TEST(test_two_sphere_convergence) {
