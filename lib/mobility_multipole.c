@@ -1,9 +1,10 @@
 /* mobility_multipole.c -- the `multipole` rung: induced-force multipoles of order L with
- * lubrication, unbounded fluid (doc/hydrodynamics.md 9; lib/multipole.h).
+ * lubrication, unbounded fluid (doc/hydrodynamics.md 7; lib/multipole.h).
  *
  * Per evaluation (positions r):
- *   1. B (n = N nb unknowns: self blocks and every pair block, lib/multipole.c), Cholesky;
- *   2. Y = L^-1 K and the truncated FT grand resistance R_L = Y^T Y (6N x 6N, unknowns
+ *   1. B (n = N nb unknowns: self blocks and every pair block, lib/multipole.c), Cholesky
+ *      B = U^T U;
+ *   2. Y = U^-T K and the truncated FT grand resistance R_L = Y^T Y (6N x 6N, unknowns
  *      ordered U_1 .. U_N, Omega_1 .. Omega_N); the strain drive Phi_L = Y^T L^-1 c_rel, c_rel
  *      the projection of the ambient flow relative to each bead's rigid part (its rate of
  *      strain and, for v0_x(z) flows, its curvature: the response to the ambient strain);
@@ -37,14 +38,14 @@ typedef struct mp_state {
 
 typedef struct mp_view {
   mp_state *st;
-  double *B, *Y, *R, *crel, *phi, *v, *rc, *blk, *two;
+  double *B, *Y, *Yt, *R, *crel, *phi, *v, *rc, *blk, *two;
 } mp_view;
 
 static size_t round8(size_t x) { return (x + 7u) & ~(size_t)7u; }
 
 static size_t doubles(size_t N) {
   const size_t nb = FIB_MP_NBMAX, n = N * nb, n6 = 6 * N;
-  return n * n + n * n6 + n6 * n6 + n + 3 * n6 + 3 * N + 3 * nb * nb + FIB_MP_NROT +
+  return n * n + 2 * n * n6 + n6 * n6 + n + 3 * n6 + 3 * N + 3 * nb * nb + FIB_MP_NROT +
          fib_mp_two_work(FIB_MP_NBMAX);
 }
 
@@ -58,6 +59,8 @@ static mp_view view(const fib_mobility *m) {
   v.B = p;
   p += n * n;
   v.Y = p;
+  p += n * n6;
+  v.Yt = p;
   p += n * n6;
   v.R = p;
   p += n6 * n6;
@@ -73,6 +76,13 @@ static mp_view view(const fib_mobility *m) {
   p += 3 * FIB_MP_NBMAX * FIB_MP_NBMAX + FIB_MP_NROT;
   v.two = p;
   return v;
+}
+
+/* y[0 .. m) += f x[0 .. m): the rank-1 updates of R_L (forced to vector code: at -O2 the
+ * compiler's cheap cost model leaves this loop scalar). */
+static void axpy(size_t m, double f, const double *restrict x, double *restrict y) {
+#pragma omp simd
+  for (size_t q = 0; q < m; q++) y[q] += f * x[q];
 }
 
 static int init(fib_mobility *m) {
@@ -144,21 +154,21 @@ static int prepare(const fib_mobility *m, const double *r, const mp_view *v) {
   const int nb = c->nb;
   const size_t n = N * (size_t)nb, n6 = 6 * N;
   const double a = m->a;
-  /* 1. B, lower triangle, column-major */
+  /* 1. B, upper triangle, column-major: block (j, i), j < i, holds B_ji = B_ij^T, so each
+   * row of the pair block B_ij (d = R_i - R_j) is one contiguous column segment */
   for (size_t i = 0; i < N; i++) {
-    for (int p = 0; p < nb; p++)
-      for (int q = 0; q <= p; q++) v->B[(i * nb + p) + (i * nb + q) * n] = c->S[p * nb + q];
+    for (int q = 0; q < nb; q++)
+      for (int p = 0; p <= q; p++) v->B[(i * nb + p) + (i * nb + q) * n] = c->S[p * nb + q];
     for (size_t j = 0; j < i; j++) {
       const double d[3] = {r[3 * i] - r[3 * j], r[3 * i + 1] - r[3 * j + 1], r[3 * i + 2] - r[3 * j + 2]};
       double *out = v->two; /* nb^2 scratch: the two-sphere work is free here */
       fib_mp_pair_block(c, d, out, v->blk);
-      for (int p = 0; p < nb; p++)
-        for (int q = 0; q < nb; q++) v->B[(i * nb + p) + (j * nb + q) * n] = out[p * nb + q];
+      for (int q = 0; q < nb; q++) memcpy(v->B + j * nb + (i * nb + q) * n, out + q * nb, (size_t)nb * sizeof *out);
     }
   }
-  if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, v->B, (lapack_int)n) != 0)
+  if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', (lapack_int)n, v->B, (lapack_int)n) != 0)
     return FIB_ESOLVER;
-  /* 2. Y = L^-1 K, R_L = Y^T Y; c_rel and Phi_L */
+  /* 2. Y = U^-T K (B = U^T U), R_L = Y^T Y; c_rel and Phi_L */
   memset(v->Y, 0, n * n6 * sizeof *v->Y);
   for (size_t i = 0; i < N; i++)
     for (int k = 0; k < nb; k++)
@@ -166,15 +176,21 @@ static int prepare(const fib_mobility *m, const double *r, const mp_view *v) {
         v->Y[(i * nb + k) + (3 * i + b) * n] = c->K[6 * k + b];
         v->Y[(i * nb + k) + (3 * N + 3 * i + b) * n] = c->K[6 * k + 3 + b];
       }
-  LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'L', 'N', 'N', (lapack_int)n, (lapack_int)n6, v->B, (lapack_int)n,
+  LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'T', 'N', (lapack_int)n, (lapack_int)n6, v->B, (lapack_int)n,
                       v->Y, (lapack_int)n);
+  /* R_L = Y^T Y as rank-1 updates over the rows of Y (the inner loop runs along a column of
+   * R: contiguous, so it vectorises); Yt = Y transposed */
   for (size_t P = 0; P < n6; P++)
-    for (size_t Q = P; Q < n6; Q++) {
-      double acc = 0.0;
-      const double *yp = v->Y + P * n, *yq = v->Y + Q * n;
-      for (size_t p = 0; p < n; p++) acc += yp[p] * yq[p];
-      v->R[Q + P * n6] = acc; /* lower triangle (row Q >= column P) */
+    for (size_t p = 0; p < n; p++) v->Yt[p * n6 + P] = v->Y[p + P * n];
+  memset(v->R, 0, n6 * n6 * sizeof *v->R);
+  for (size_t p = 0; p < n; p++) {
+    const double *y = v->Yt + p * n6;
+    for (size_t P = 0; P < n6; P++) {
+      const double f = y[P];
+      if (f == 0.0) continue; /* Y's column of bead b is zero above b's rows */
+      axpy(n6 - P, f, y + P, v->R + P * n6 + P);
     }
+  }
   double *Vinf = v->v + n6; /* second half of v: the rigid ambient motions */
   for (size_t i = 0; i < N; i++) {
     double Vi[6];
@@ -184,7 +200,7 @@ static int prepare(const fib_mobility *m, const double *r, const mp_view *v) {
       Vinf[3 * N + 3 * i + b] = Vi[3 + b];
     }
   }
-  LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'L', 'N', 'N', (lapack_int)n, 1, v->B, (lapack_int)n, v->crel,
+  LAPACKE_dtrtrs_work(LAPACK_COL_MAJOR, 'U', 'T', 'N', (lapack_int)n, 1, v->B, (lapack_int)n, v->crel,
                       (lapack_int)n);
   for (size_t P = 0; P < n6; P++) {
     double acc = 0.0;
