@@ -52,6 +52,26 @@ def one(fibflow, tmp, rung, L):
     return row
 
 
+def table(rows):
+    """The Markdown table of the runs and the count of runs that did not reach 3 flips.  The
+    difference is tau1 against HYDROLIB's tau at the same order (x/ref - 1)."""
+    lines = ["| rung | τ1 (flip 1 → 2) | τ2 | HYDROLIB τ, same order | difference | CPU s | RHS calls |",
+             "|---|---|---|---|---|---|---|"]
+    bad = 0
+    for r in rows:
+        if r.get("status") != "max-flips":
+            bad += 1
+        L = r["L"]
+        ref = HYDROLIB_TAU.get(L, math.nan) if L != "" else math.nan
+        t1 = r.get("tau1", math.nan)
+        diff = "–" if not (math.isfinite(ref) and math.isfinite(t1)) else "%+.2f %%" % (100.0 * (t1 / ref - 1.0))
+        lines.append("| `%s` | %s | %s | %s | %s | %s | %s |" % (
+            r["rung"], bench_ladder.fmt(t1, ".1f"), bench_ladder.fmt(r.get("tau2", math.nan), ".1f"),
+            bench_ladder.fmt(ref, ".1f"), diff, bench_ladder.fmt(r.get("cpu_s", math.nan), ".1f"),
+            r.get("n_rhs", "–")))
+    return "\n".join(lines) + "\n", bad
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--fibflow", default="build/release/fibflow")
@@ -70,21 +90,7 @@ def main(argv=None):
         w.writeheader()
         for r in rows:
             w.writerow(r)
-    lines = ["| rung | τ1 (flip 1 → 2) | τ2 | HYDROLIB τ, same order | difference | CPU s | RHS calls |",
-             "|---|---|---|---|---|---|---|"]
-    bad = 0
-    for r in rows:
-        if not str(r.get("status", "")).startswith(("max-flips",)):
-            bad += 1
-        L = r["L"]
-        ref = HYDROLIB_TAU.get(L, math.nan) if L != "" else math.nan
-        t1 = r.get("tau1", math.nan)
-        diff = "–" if not math.isfinite(ref) else "%+.2f %%" % (100.0 * (t1 / ref - 1.0))
-        lines.append("| `%s` | %s | %s | %s | %s | %s | %s |" % (
-            r["rung"], bench_ladder.fmt(t1, ".1f"), bench_ladder.fmt(r.get("tau2", math.nan), ".1f"),
-            bench_ladder.fmt(ref, ".1f"), diff, bench_ladder.fmt(r.get("cpu_s", math.nan), ".1f"),
-            r.get("n_rhs", "–")))
-    text = "\n".join(lines) + "\n"
+    text, bad = table(rows)
     with open(os.path.join(args.out_dir, "multipole.md"), "w") as fh:
         fh.write(text)
     print(text)
