@@ -86,6 +86,7 @@ int main(int argc, char **argv) {
     return 0;
   }
   double min_s = argc > 1 ? atof(argv[1]) : 0.3; /* seconds per measurement */
+  const char *only = argc > 2 ? argv[2] : NULL;  /* one rung (and free, the ratio's base) */
   static const size_t Ns[] = {10, 20, 40, 100, 400, 2000};
   const size_t nN = sizeof Ns / sizeof Ns[0];
   printf("rung,N,us_per_eval,pairs_per_s,ratio_to_free\n");
@@ -93,6 +94,7 @@ int main(int argc, char **argv) {
   if (!t_free) return 1;
   for (size_t k = 0; fib_mobility_registry[k]; k++) {
     const fib_mobility_type *T = fib_mobility_registry[k];
+    if (only && k > 0 && strcmp(T->name, only) != 0) continue;
     for (size_t c = 0; c < nN; c++) {
       size_t n = Ns[c];
       if (strcmp(T->name, "lub") == 0 && n > 400) continue; /* dense O(N^3) solve */
