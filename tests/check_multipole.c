@@ -182,7 +182,8 @@ END_TEST
 
 /* ---- order 1 and RPY ---- */
 
-/* Oracle: the RPY tensor (Rotne & Prager 1969; Yamakawa 1970) for s = r/a >= 2:
+/* Oracle: the RPY tensor (Rotne & Prager 1969; Yamakawa 1970) for s = r/a >= 2, and the rpy
+ * rung's pair block:
  * mu0 [(3/(4s) + 1/(2s^3)) I + (3/(4s) - 3/(2s^3)) r^r^].  At L = 1 the induced
  * multipoles are the force, the torque and the degenerate quadrupole, whose flows are
  * exactly RPY's: the cross mobility is RPY's to rounding, through every order; the self
@@ -195,7 +196,14 @@ START_TEST(test_order1_rpy) {
     const double s = ss[k], r = s * a;
     double x[6] = {0.1, 0.2, 0.3, 0.1 + r * e[0], 0.2 + r * e[1], 0.3 + r * e[2]}, M[36];
     fib_mobility *m = rung(2, 1, 2.0, 0.0, &still);
+    fib_mobility *rp = fib_mobility_alloc(fib_mobility_lookup("rpy"), 2, 0, 50.0, &still);
+    double Mr[36];
+    ck_assert_ptr_nonnull(rp);
     ck_assert_int_eq(fib_mobility_assemble(m, x, M), FIB_SUCCESS);
+    ck_assert_int_eq(fib_mobility_assemble(rp, x, Mr), FIB_SUCCESS);
+    for (int p = 0; p < 3; p++) /* the rpy rung's pair block */
+      for (int q = 0; q < 3; q++) ck_assert(fabs(M[6 * p + 3 + q] - Mr[6 * p + 3 + q]) <= 1e-13 * MU0);
+    fib_mobility_free(rp);
     double cI = 0.75 / s + 0.5 / (s * s * s), cR = 0.75 / s - 1.5 / (s * s * s), s6 = pow(s, -6.0);
     for (int p = 0; p < 3; p++)
       for (int q = 0; q < 3; q++) {
