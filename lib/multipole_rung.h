@@ -4,11 +4,13 @@
  *
  * Defaults and why:
  *   order L = 3 (HYDROLIB's l_max = 2, the order its guide recommends): on the seed fiber in
- *     unbounded shear the flip-to-flip time at L = 3 is within 1.3 % of L = 4 (README, rung
+ *     unbounded shear the flip-to-flip time at L = 3 is within 1.4 % of L = 4 (README, rung
  *     table) at a third of the cost;
- *   lubrication cutoff 6a, taper 1a: the two-sphere remainder exact - order L decays fast
- *     (1e-4 of X^A_11 at 5a for L = 3, tests/check_multipole.c), so pairs beyond the cutoff
- *     lose nothing measurable, and the C^1 taper keeps the velocities smooth for the
+ *   lubrication cutoff 6a, taper 1a: the two-sphere remainder exact - order L (the FT functions,
+ *     largest |X_L - X| / max(|X|, 1)) is 2.7e-5 at 5a and 5.9e-6 at 6a for L = 3 (1.5e-6 and
+ *     2.3e-7 for L = 4, 4.5e-4 and 1.4e-4 for L = 2; fib_mp_two_sphere against
+ *     fib_lub_pair_exact), so pairs beyond the cutoff lose little, and the C^1 taper keeps the
+ *     velocities smooth for the
  *     implicit steppers.  HYDROLIB applies its correction without taper up to 4, 3.8, 3,
  *     2.6 radii for L = 1 .. 4 (lubrication_dp.f); the tests reproduce it with those cutoffs
  *     and taper 0. */
