@@ -9,6 +9,7 @@
 #include <lapacke.h>
 #include "fibtest.h"
 #include "fibtest_scene.h"
+#include "fibtest_pair.h"
 #include "fibflow.h"
 #include "lub_farfield.h"
 #include "lub_functions.h"
@@ -17,31 +18,14 @@
 static const double a = FIB_BEAD_RADIUS;
 
 /* ---- the exact two-sphere oracle ----
- * Batchelor & Green (J. Fluid Mech. 56, 375, 1972): two force- and torque-free
- * equal spheres in a linear flow separate at U_2 - U_1 = Omega x r + E.r -
- * [A r^r^ + B (I - r^r^)].E.r.  By symmetry the problem splits into the
- * along-the-line mode and the transverse mode; solving each with the two-sphere
- * resistance functions (Jeffrey & Onishi 1984; Kim & Karrila 1991 section 11.3;
- * lib/lub_functions.h) gives, with s = r/a,
- *   A = (4/(3s)) (X11G - X12G)/(X11A - X12A),
- *   B = (8/s) [(Y11G - Y12G)(Y11C + Y12C) + (Y11B - Y12B)(Y11H + Y12H)]
- *             / [3 (Y11A - Y12A)(Y11C + Y12C) - (Y11B - Y12B)^2].
- * This is a different path from the rung's (a 6n x 6n resistance with the far
- * field and its two-body restriction, Cholesky, Schur complement): agreement
- * tests the rung's assembly, the far-field subtraction and the signs of the
- * strain drive; the functions themselves are tested against public tables in
- * tests/check_lub.c.  A and B here are also checked against Batchelor & Green's
- * far-field series and Wilson's independent mobility functions below. */
-static void exact_AB(double s, double *A, double *B) {
-  double X[FIB_LUB_PAIR_N], G[FIB_LUB_STRAIN_N];
-  fib_lub_pair_exact(s - 2.0, X);
-  fib_lub_strain_exact(s - 2.0, G);
-  *A = 4.0 / (3.0 * s) * (G[FIB_LUB_XG11] - G[FIB_LUB_XG12]) / (X[FIB_LUB_XA11] - X[FIB_LUB_XA12]);
-  double ya = X[FIB_LUB_YA11] - X[FIB_LUB_YA12], yb = X[FIB_LUB_YB11] - X[FIB_LUB_YB12];
-  double yc = X[FIB_LUB_YC11] + X[FIB_LUB_YC12];
-  double yg = G[FIB_LUB_YG11] - G[FIB_LUB_YG12], yh = G[FIB_LUB_YH11] + G[FIB_LUB_YH12];
-  *B = 8.0 / s * (yg * yc + yb * yh) / (3.0 * ya * yc - yb * yb);
-}
+ * Batchelor & Green's A, B from the two-sphere resistance functions by the mode formulas of
+ * tests/fibtest_pair.h (fib_test_exact_AB).  This is a different path from the rung's (a
+ * 6n x 6n resistance with the far field and its two-body restriction, Cholesky, Schur
+ * complement): agreement tests the rung's assembly, the far-field subtraction and the signs of
+ * the strain drive; the functions themselves are tested against public tables in
+ * tests/check_lub.c.  A and B here are also checked against Batchelor & Green's far-field
+ * series and Wilson's independent mobility functions below. */
+static void exact_AB(double s, double *A, double *B) { fib_test_exact_AB(s, A, B); }
 
 /* Batchelor & Green's far-field series (J. Fluid Mech. 56, 375, 1972; s = r/a), through
  * s^-12, with the coefficients derived exactly (rational arithmetic) from the
@@ -69,13 +53,7 @@ static void rung_AB(double s, int coupling, double *A, double *B) {
   ck_assert_ptr_nonnull(m);
   ck_assert_int_eq(fib_lub_set_cutoffs(m, 12.0, 1.0, FIB_LUB_WALL_CUTOFF, FIB_LUB_WALL_TAPER), FIB_SUCCESS);
   ck_assert_int_eq(fib_lub_set_strain_coupling(m, coupling), FIB_SUCCESS);
-  const double r = s * a, c = r / (2.0 * sqrt(2.0));
-  double x1[6] = {-c, 0.3, 10.0 - c, c, 0.3, 10.0 + c}, U[6];
-  ck_assert_int_eq(fib_mobility_ambient(m, x1, U), FIB_SUCCESS);
-  *A = 1.0 - ((U[3] - U[0]) + (U[5] - U[2])) / sqrt(2.0) / (0.5 * r);
-  double x2[6] = {-0.5 * r, 0.3, 10.0, 0.5 * r, 0.3, 10.0};
-  ck_assert_int_eq(fib_mobility_ambient(m, x2, U), FIB_SUCCESS);
-  *B = -(U[5] - U[2]) / (0.5 * r);
+  fib_test_ambient_AB(m, a, s, A, B);
   fib_mobility_free(m);
 }
 
@@ -268,18 +246,6 @@ END_TEST
 
 /* ---- whole runs ---- */
 
-typedef struct bonds {
-  double sum;
-  size_t frames;
-} bonds;
-
-static int bond_frame(void *ctx, const fib_frame *fr) {
-  bonds *b = ctx;
-  b->sum += fr->obs[FIB_OBS_LENGTH * fr->n_fibers] - 1.0; /* N = 2: length = l + 1 */
-  b->frames++;
-  return 0;
-}
-
 /* Half period (flip to flip) of a stiff doublet with rest length l0 in unbounded
  * shear gdot = 1, and its mean bond length. */
 static double doublet_run(double l0, int coupling, double *mean_bond) {
@@ -294,8 +260,8 @@ static double doublet_run(double l0, int coupling, double *mean_bond) {
   fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
   ck_assert_msg(run != NULL, "%s", msg);
   ck_assert_int_eq(fib_lub_set_strain_coupling((fib_mobility *)fib_run_mobility(run), coupling), FIB_SUCCESS);
-  bonds b = {0.0, 0};
-  fib_run_hooks h = {bond_frame, NULL, &b, NULL};
+  fib_test_bonds b = {0.0, 0};
+  fib_run_hooks h = {fib_test_bond_frame, NULL, &b, NULL};
   ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
   const fib_run_summary *sum = fib_run_get_summary(run);
   ck_assert_str_eq(fib_end_word(sum->end), "max-flips");

@@ -21,6 +21,7 @@
 #include <string.h>
 #include "fibtest.h"
 #include "fibtest_scene.h"
+#include "fibtest_pair.h"
 #include "fibflow.h"
 #include "lub_functions.h"
 #include "multipole.h"
@@ -287,13 +288,7 @@ static void rung_AB(double s, int L, int coupling, double *A, double *B) {
   fib_flow sh = {&fib_flow_shear, 0.0, 1.0, 50.0};
   fib_mobility *m = rung(2, L, 12.0, 1.0, &sh);
   ck_assert_int_eq(fib_multipole_set_strain_coupling(m, coupling), FIB_SUCCESS);
-  const double r = s * a, c = r / (2.0 * sqrt(2.0));
-  double x1[6] = {-c, 0.3, 10.0 - c, c, 0.3, 10.0 + c}, U[6];
-  ck_assert_int_eq(fib_mobility_ambient(m, x1, U), FIB_SUCCESS);
-  *A = 1.0 - ((U[3] - U[0]) + (U[5] - U[2])) / sqrt(2.0) / (0.5 * r);
-  double x2[6] = {-0.5 * r, 0.3, 10.0, 0.5 * r, 0.3, 10.0};
-  ck_assert_int_eq(fib_mobility_ambient(m, x2, U), FIB_SUCCESS);
-  *B = -(U[5] - U[2]) / (0.5 * r);
+  fib_test_ambient_AB(m, a, s, A, B);
   fib_mobility_free(m);
 }
 
@@ -455,18 +450,6 @@ END_TEST
 
 /* ---- runs ---- */
 
-typedef struct bonds {
-  double sum;
-  size_t frames;
-} bonds;
-
-static int bond_frame(void *ctx, const fib_frame *fr) {
-  bonds *b = ctx;
-  b->sum += fr->obs[FIB_OBS_LENGTH * fr->n_fibers] - 1.0; /* N = 2: length = l + 1 */
-  b->frames++;
-  return 0;
-}
-
 /* Oracle: a rigid doublet in shear tumbles on a Jeffery orbit (Bretherton 1962; Batchelor &
  * Green 1972) with r_e^2 = (2 - B)/B, B the exact two-sphere function at its separation
  * (tests/check_lub_flow.c, exact_AB): flip-to-flip time (pi/gdot)(r_e + 1/r_e).  With
@@ -485,8 +468,8 @@ START_TEST(test_doublet_jeffery) {
     fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
     ck_assert_msg(run != NULL, "%s", msg);
     ck_assert_int_eq(fib_multipole_set_strain_coupling((fib_mobility *)fib_run_mobility(run), on), FIB_SUCCESS);
-    bonds b = {0.0, 0};
-    fib_run_hooks h = {bond_frame, NULL, &b, NULL};
+    fib_test_bonds b = {0.0, 0};
+    fib_run_hooks h = {fib_test_bond_frame, NULL, &b, NULL};
     ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
     const fib_run_summary *sum = fib_run_get_summary(run);
     if (on) ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
@@ -497,13 +480,8 @@ START_TEST(test_doublet_jeffery) {
     fib_run_free(run);
     fib_scene_free(s);
   }
-  double X[FIB_LUB_PAIR_N], G[FIB_LUB_STRAIN_N], s = lm / a;
-  fib_lub_pair_exact(s - 2.0, X);
-  fib_lub_strain_exact(s - 2.0, G);
-  double ya = X[FIB_LUB_YA11] - X[FIB_LUB_YA12], yb = X[FIB_LUB_YB11] - X[FIB_LUB_YB12];
-  double yc = X[FIB_LUB_YC11] + X[FIB_LUB_YC12];
-  double yg = G[FIB_LUB_YG11] - G[FIB_LUB_YG12], yh = G[FIB_LUB_YH11] + G[FIB_LUB_YH12];
-  double B = 8.0 / s * (yg * yc + yb * yh) / (3.0 * ya * yc - yb * yb);
+  double A, B;
+  fib_test_exact_AB(lm / a, &A, &B);
   double re = sqrt((2.0 - B) / B), jef = M_PI * (re + 1.0 / re);
   printf("doublet l0 = 1.05: tau %.6f, Jeffery %.6f; without the strain response %.6f\n", tau[1], jef, tau[0]);
   fib_ck_rel(tau[1], jef, 1e-3);
