@@ -247,28 +247,10 @@ END_TEST
 /* ---- whole runs ---- */
 
 /* Half period (flip to flip) of a stiff doublet with rest length l0 in unbounded
- * shear gdot = 1, and its mean bond length. */
+ * shear gdot = 1, and its mean bond length (tests/fibtest_pair.h). */
 static double doublet_run(double l0, int coupling, double *mean_bond) {
-  char kl[64];
-  snprintf(kl, sizeof kl, "fiber.l0=%.17g", l0);
-  const char *kv[] = {"fiber.N=2", "fiber.k=1e4", "fiber.A=0", "fiber.tilt=0.1", kl, "channel.walls=0",
-                      "flow.type=shear", "flow.shear_rate=1", "model.rung=lub", "run.max_flips=3",
-                      "run.t_end=400", "run.dt_out=0.05", "run.rtol=1e-9", "run.atol=1e-11", NULL};
-  fib_scene *s = fib_test_scene(kv);
-  int st = 0;
-  char msg[256];
-  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
-  ck_assert_msg(run != NULL, "%s", msg);
-  ck_assert_int_eq(fib_lub_set_strain_coupling((fib_mobility *)fib_run_mobility(run), coupling), FIB_SUCCESS);
-  fib_test_bonds b = {0.0, 0};
-  fib_run_hooks h = {fib_test_bond_frame, NULL, &b, NULL};
-  ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
-  const fib_run_summary *sum = fib_run_get_summary(run);
-  ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
-  double tau = sum->fiber[0].tau[0];
-  *mean_bond = b.sum / (double)b.frames;
-  fib_run_free(run);
-  fib_scene_free(s);
+  double tau = fib_test_doublet_tau("lub", l0, fib_lub_set_strain_coupling, coupling, mean_bond);
+  ck_assert_msg(isfinite(tau), "l0 = %g: the doublet did not flip 3 times", l0);
   return tau;
 }
 

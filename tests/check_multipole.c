@@ -457,29 +457,11 @@ END_TEST
  * l0 = 1.05, L = 3; a few hundred RHS calls) gives it within 1e-3 (issue 11 asks 0.5 %);
  * without the strain response the doublet does not tumble at all. */
 START_TEST(test_doublet_jeffery) {
-  double tau[2], lm = 0.0;
-  for (int on = 1; on >= 0; on--) {
-    const char *kv[] = {"fiber.N=2", "fiber.k=1e4", "fiber.A=0", "fiber.tilt=0.1", "fiber.l0=1.05", "channel.walls=0",
-                        "flow.type=shear", "flow.shear_rate=1", "model.rung=multipole", "run.max_flips=3",
-                        "run.t_end=400", "run.dt_out=0.05", "run.rtol=1e-9", "run.atol=1e-11", NULL};
-    fib_scene *s = fib_test_scene(kv);
-    int st = 0;
-    char msg[256];
-    fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
-    ck_assert_msg(run != NULL, "%s", msg);
-    ck_assert_int_eq(fib_multipole_set_strain_coupling((fib_mobility *)fib_run_mobility(run), on), FIB_SUCCESS);
-    fib_test_bonds b = {0.0, 0};
-    fib_run_hooks h = {fib_test_bond_frame, NULL, &b, NULL};
-    ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
-    const fib_run_summary *sum = fib_run_get_summary(run);
-    if (on) ck_assert_str_eq(fib_end_word(sum->end), "max-flips");
-    /* without the strain response each bead follows the flow's rigid part at its centre: the
-     * doublet aligns and does not tumble within t_end (Jeffery's r_e -> infinity) */
-    tau[on] = strcmp(fib_end_word(sum->end), "max-flips") == 0 ? sum->fiber[0].tau[0] : INFINITY;
-    if (on) lm = b.sum / (double)b.frames;
-    fib_run_free(run);
-    fib_scene_free(s);
-  }
+  /* without the strain response each bead follows the flow's rigid part at its centre: the
+   * doublet aligns and does not tumble within t_end (Jeffery's r_e -> infinity) */
+  double tau[2], lm, lm0;
+  tau[1] = fib_test_doublet_tau("multipole", 1.05, fib_multipole_set_strain_coupling, 1, &lm);
+  tau[0] = fib_test_doublet_tau("multipole", 1.05, fib_multipole_set_strain_coupling, 0, &lm0);
   double A, B;
   fib_test_exact_AB(lm / a, &A, &B);
   double re = sqrt((2.0 - B) / B), jef = M_PI * (re + 1.0 / re);

@@ -4,7 +4,10 @@
 #define FIBTEST_PAIR_H
 
 #include <math.h>
+#include <stdio.h>
+#include <string.h>
 #include "fibtest.h"
+#include "fibtest_scene.h"
 #include "fibflow.h"
 #include "lub_functions.h"
 
@@ -53,6 +56,35 @@ static inline int fib_test_bond_frame(void *ctx, const fib_frame *fr) {
   b->sum += fr->obs[FIB_OBS_LENGTH * fr->n_fibers] - 1.0; /* N = 2: length = l + 1 */
   b->frames++;
   return 0;
+}
+
+/* Half period (first flip to second) of a stiff doublet (k = 1e4, tilt 0.1) with rest length
+ * l0 in unbounded shear gdot = 1 under `rung`, INFINITY if it does not flip 3 times by t = 400,
+ * and its mean bond length; `setup` (may be NULL) is applied to the run's mobility with `arg`
+ * first (the rungs' test-only switches). */
+static inline double fib_test_doublet_tau(const char *rung, double l0, int (*setup)(fib_mobility *, int), int arg,
+                                          double *mean_bond) {
+  char kl[64], kr[64];
+  snprintf(kl, sizeof kl, "fiber.l0=%.17g", l0);
+  snprintf(kr, sizeof kr, "model.rung=%s", rung);
+  const char *kv[] = {"fiber.N=2", "fiber.k=1e4", "fiber.A=0", "fiber.tilt=0.1", kl, "channel.walls=0",
+                      "flow.type=shear", "flow.shear_rate=1", kr, "run.max_flips=3",
+                      "run.t_end=400", "run.dt_out=0.05", "run.rtol=1e-9", "run.atol=1e-11", NULL};
+  fib_scene *s = fib_test_scene(kv);
+  int st = 0;
+  char msg[256];
+  fib_run *run = fib_run_alloc(s, &st, msg, sizeof msg);
+  ck_assert_msg(run != NULL, "%s", msg);
+  if (setup) ck_assert_int_eq(setup((fib_mobility *)fib_run_mobility(run), arg), FIB_SUCCESS);
+  fib_test_bonds b = {0.0, 0};
+  fib_run_hooks h = {fib_test_bond_frame, NULL, &b, NULL};
+  ck_assert_msg(fib_run_execute(run, &h, msg, sizeof msg) == FIB_SUCCESS, "%s", msg);
+  const fib_run_summary *sum = fib_run_get_summary(run);
+  double tau = strcmp(fib_end_word(sum->end), "max-flips") == 0 ? sum->fiber[0].tau[0] : INFINITY;
+  *mean_bond = b.sum / (double)b.frames;
+  fib_run_free(run);
+  fib_scene_free(s);
+  return tau;
 }
 
 #endif
