@@ -11,9 +11,11 @@ seconds and RHS calls.  The reference is HYDROLIB (K. Hinsen's multipole + lubri
 github.com/khinsen/HYDROLIB; Hinsen, Comput. Phys. Commun. 88, 327, 1995) as run for issue 17
 of this project by its author, with HYDROLIB's strain response added through its own multipole
 system and its lubrication cutoffs: tau = 2310.8, 2265.9, 2297.8 at L = 2, 3, 4 (its l_max =
-1, 2, 3).  Those three numbers are quoted, not rebuilt here: HYDROLIB computes FT friction only
-(scripts/derive/hydrolib_reference.py rebuilds its friction matrices, which the rung matches to
-rounding without lubrication, tests/check_multipole.c).
+1, 2, 3).  Those three tumbling times are quoted, not rebuilt here (no time integrator was put
+around HYDROLIB); what was rebuilt is HYDROLIB's friction (scripts/derive/hydrolib_reference.py)
+and its strain response (scripts/derive/hydrolib_strain.py): the rung's velocities equal
+HYDROLIB's on chains and on the seed fiber's flip frame to 3e-9 at every order without
+lubrication (tests/check_multipole.c).
 
 Written: out/bench/multipole.csv and out/bench/multipole.md (the table the README and
 doc/accuracy.md quote).

@@ -6,6 +6,8 @@
  *     straight and bent 20-bead chains at every order L = 1 .. 4, without lubrication (the
  *     same truncated method: agreement to rounding) and with it (HYDROLIB's cutoffs, no taper:
  *     agreement to its interpolated tables), and its own example (six touching spheres);
+ *     its multipole system driven by the ambient strain (scripts/derive/hydrolib_strain.py):
+ *     the velocities of chains in shear and of the seed fiber's flip frame;
  *   - order L = 1 against RPY (the cross mobility exactly, the self mobility's difference
  *     -(1/5)(a/r)^6 along the axis and -(1/20)(a/r)^6 across it);
  *   - two spheres against the exact Jeffrey-Onishi functions (lib/lub_functions.h): the
@@ -178,6 +180,65 @@ START_TEST(test_hydrolib_example) {
   fib_ck_rel(Zr[28], ref[3], 1e-4);
   printf("HYDROLIB example: %.6f %.6f %.6f %.6f (HYDROLIB 3.28879 4.29691 9.91290 94.71505)\n", Zr[0], Zr[7],
          Zr[21], Zr[28]);
+}
+END_TEST
+
+/* Oracle: HYDROLIB's own multipole system driven by the ambient strain (a driver of ours linked
+ * with HYDROLIB's unmodified objects, scripts/derive/hydrolib_strain.py; tests/data/
+ * hydrolib_strain.txt): every bead's velocity of a straight 20-bead chain force-free in shear
+ * gdot = 1, aligned and tilted 30 degrees, and of the seed fiber's flip frame with its spring and
+ * bending forces in gdot = 0.032, at L = 2, 3, 4, HYDROLIB's cutoffs without taper.  Relative
+ * to the largest disturbance max_i |U_i - v0(x_i)|: without lubrication ('lub 0') and with
+ * lubrication from exact pair friction ('lub 2', HYDROLIB's patch without its interpolated
+ * tables) the two codes solve the same system: measured <= 3e-9, held to 1e-8; with HYDROLIB's
+ * own tables ('lub 1') they differ by those tables' interpolation, held to 2e-4. */
+START_TEST(test_hydrolib_strain) {
+  FILE *f = fopen("tests/data/hydrolib_strain.txt", "r");
+  ck_assert_msg(f != NULL, "tests/data/hydrolib_strain.txt: run from the repository root");
+  char line[4096];
+  int ncase = 0;
+  double worst[3] = {0.0, 0.0, 0.0};
+  while (fgets(line, sizeof line, f)) {
+    char name[16];
+    int lmax, lub;
+    double tilt_or_frame;
+    if (sscanf(line, "case %15s %*s %lf lmax %d lub %d", name, &tilt_or_frame, &lmax, &lub) != 4) continue;
+    const int seed = strcmp(name, "seed") == 0, nb = 20;
+    const double gdot = seed ? 0.032 : 1.0;
+    double r[60], F[60] = {0}, UH[60], U[60];
+    for (int i = 0; i < nb; i++) {
+      ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+      double x[3], Fi[3] = {0, 0, 0}, u[3];
+      int got = seed ? sscanf(line, "%*d r %lf %lf %lf F %lf %lf %lf U %lf %lf %lf", &x[0], &x[1], &x[2], &Fi[0],
+                              &Fi[1], &Fi[2], &u[0], &u[1], &u[2])
+                     : sscanf(line, "%*d r %lf %lf %lf U %lf %lf %lf", &x[0], &x[1], &x[2], &u[0], &u[1], &u[2]);
+      ck_assert_int_eq(got, seed ? 9 : 6);
+      for (int p = 0; p < 3; p++) { /* HYDROLIB's radius 1 -> fibflow's 1/2: lengths and velocities / 2 */
+        r[3 * i + p] = 0.5 * x[p];
+        F[3 * i + p] = Fi[p];
+        UH[3 * i + p] = 0.5 * u[p];
+      }
+    }
+    fib_flow sh = {&fib_flow_shear, 0.0, gdot, 50.0};
+    fib_mobility *m = rung(nb, lmax + 1, lub ? hl_cut[lmax] + 1e-9 : 2.0, 0.0, &sh);
+    ck_assert_int_eq(fib_mobility_velocity(m, r, F, U), FIB_SUCCESS);
+    fib_mobility_free(m);
+    double scale = 0.0, dev = 0.0;
+    for (int i = 0; i < nb; i++)
+      for (int p = 0; p < 3; p++) {
+        scale = fmax(scale, fabs(UH[3 * i + p] - (p == 0 ? gdot * r[3 * i + 2] : 0.0)));
+        dev = fmax(dev, fabs(U[3 * i + p] - UH[3 * i + p]));
+      }
+    dev /= scale;
+    worst[lub] = fmax(worst[lub], dev);
+    ck_assert_msg(dev <= (lub == 1 ? 2e-4 : 1e-8), "%s %g l_max %d lub %d: max |U - U_HYDROLIB| = %.3g of the disturbance",
+                  name, tilt_or_frame, lmax, lub, dev);
+    ncase++;
+  }
+  fclose(f);
+  ck_assert_int_eq(ncase, 27);
+  printf("HYDROLIB strain response: %d cases, worst %.2e (no lubrication), %.2e (its tables), %.2e (exact pair "
+         "friction)\n", ncase, worst[0], worst[1], worst[2]);
 }
 END_TEST
 
@@ -499,6 +560,7 @@ static Suite *multipole_suite(void) {
   tcase_set_timeout(tk, 300);
   tcase_add_test(tk, test_hydrolib_friction);
   tcase_add_test(tk, test_hydrolib_example);
+  tcase_add_test(tk, test_hydrolib_strain);
   tcase_add_test(tk, test_order1_rpy);
   tcase_add_test(tk, test_two_sphere_convergence);
   tcase_add_test(tk, test_AB_wilson);
