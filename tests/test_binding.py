@@ -79,7 +79,8 @@ def main():
                                              text=True).stdout.split()[1], "version agrees with fibflow --version")
 
         # 1. Mobility matrix and ambient velocities of every rung.
-        for rung, walls in (("free", 2), ("rpy", 0), ("rpy-wall1", 1), ("rpy-wall2", 2), ("lub", 2)):
+        for rung, walls in (("free", 2), ("rpy", 0), ("rpy-wall1", 1), ("rpy-wall2", 2), ("lub", 2),
+                            ("multipole", 0)):
             path = os.path.join(tmp, rung + ".ini")
             with open(path, "w") as f:
                 f.write(TWO_FIBERS + "[channel]\nwalls = %d\n" % walls +
