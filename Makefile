@@ -202,7 +202,7 @@ bench:
 	$(PYTHON) scripts/bench_trade.py out/bench/trade-1.csv out/bench/trade-2.csv --out-dir out/bench
 	@# The ladder: every rung on three scenes, model errors against lub (two runs at a time).
 	OPENBLAS_NUM_THREADS=1 $(PYTHON) scripts/bench_ladder.py --fibflow $(FIBFLOW) --out-dir out/bench
-	@# The multipole rung per order on the seed fiber in unbounded shear, against HYDROLIB (~6 min).
+	@# The multipole rung per order on the seed fiber in unbounded shear, against HYDROLIB (~12 min).
 	OPENBLAS_NUM_THREADS=1 $(PYTHON) scripts/bench_multipole.py --fibflow $(FIBFLOW) --out-dir out/bench
 
 # check: install what is missing first, then build and run every suite.

@@ -16,7 +16,7 @@
  *        V = V_inf + R^-1 ([F; 0] + Phi),   V_inf = (v0(x_i), omega0/2).
  * The factorisation is cached for the last positions (apply and ambient at one
  * configuration share it), which makes an instance unsafe to share between threads.
- * Cost ~ (N nb)^3 / 3 flops per evaluation (nb = 9, 24, 45, 72 for L = 1 .. 4); the
+ * Cost ~ (N nb)^3 / 3 flops per evaluation (nb = 9, 24, 45, 72, 105 for L = 1 .. 5); the
  * workspace is sized for FIB_MP_LMAX whatever the order. */
 #include <lapacke.h>
 #include <math.h>
@@ -303,7 +303,7 @@ static int accepts(const fib_scene *s, char *msg, size_t len) {
 
 static const fib_rung_key keys[] = {
     {.key = "model.multipole_order", .kind = FIB_VALUE_INT, .def = "3",
-     .range = FIB_RANGE_GE | FIB_RANGE_LE, .lo = 1, .hi = FIB_MP_LMAX, .valid = "in [1, 4]", .unit = "1",
+     .range = FIB_RANGE_GE | FIB_RANGE_LE, .lo = 1, .hi = FIB_MP_LMAX, .valid = "in [1, 5]", .unit = "1",
      .meaning = "multipole: multipole order L (Cichocki et al. 1994; HYDROLIB's l_max = L - 1)"},
     {.key = "model.multipole_lub_cutoff", .kind = FIB_VALUE_REAL, .def = "6",
      .range = FIB_RANGE_GE, .lo = 3, .valid = ">= 3", .unit = "a",

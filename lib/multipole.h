@@ -8,7 +8,7 @@
  * kinds t per (l, m), index k = 3 (l^2 - 1) + t (2l + 1) + (m + l):
  *     t = 0: n Y_lm,   t = 1: (grad Y_lm - l n Y_lm) / sqrt(l(l+1)),
  *     t = 2: n x grad Y_lm / sqrt(l(l+1)),
- * FIB_MP_NB(L) = 3 L (L + 2) unknowns per sphere (HYDROLIB's 9/24/45/72 for its
+ * FIB_MP_NB(L) = 3 L (L + 2) unknowns per sphere (9/24/45/72/105; HYDROLIB's 9/24/45/72 for its
  * l_max = L - 1 = 0..3).  The no-slip condition u = U_i + Omega_i x a n is projected on the
  * same phi_k, so the system B c = K V - c_amb is symmetric positive definite:
  *   B_(ik),(jk') = int int phi_k(n) . G(R_i - R_j + a (n - n')) . phi_k'(n') dn dn',
@@ -34,14 +34,14 @@
 
 #include <stddef.h>
 
-#define FIB_MP_LMAX 4
+#define FIB_MP_LMAX 5
 #define FIB_MP_NB(L) (3 * (L) * ((L) + 2))
 #define FIB_MP_NBMAX FIB_MP_NB(FIB_MP_LMAX)
 #define FIB_MP_NSH ((FIB_MP_LMAX + 1) * (FIB_MP_LMAX + 1))
 /* Quadrature nodes of the rotation matrices: Gauss-Legendre (L + 1) x uniform (2L + 1). */
 #define FIB_MP_NQ ((FIB_MP_LMAX + 1) * (2 * FIB_MP_LMAX + 1))
-/* Entries of the block-diagonal rotation, sum over l of (2l + 1)^2. */
-#define FIB_MP_NROT 164
+/* Entries of the block-diagonal rotation, sum over l = 1 .. FIB_MP_LMAX of (2l + 1)^2. */
+#define FIB_MP_NROT 285
 /* pi (C99 has no M_PI). */
 #define FIB_MP_PI 3.14159265358979323846
 

@@ -25,7 +25,7 @@
 
 extern const fib_mobility_type fib_mobility_multipole;
 
-/* Set an instance's order (1 .. FIB_MP_LMAX), lubrication cutoff (r/a) and taper width (a);
+/* Set an instance's order (1 .. FIB_MP_LMAX = 5), lubrication cutoff (r/a) and taper width (a);
  * valid: taper >= 0, cut - taper >= 2.  FIB_SUCCESS; FIB_EINVAL if m is not a multipole
  * instance; FIB_ERANGE otherwise (the instance unchanged).  Does not allocate. */
 int fib_multipole_set(fib_mobility *m, int order, double cut, double taper);

@@ -6,7 +6,7 @@
 Runs `fibflow` on the seed fiber (N = 20, k = 10, A = 0.5, l0 = 1.05, straight along the flow)
 in unbounded simple shear at the default scene's local shear rate (channel.walls = 0,
 flow.type = shear, flow.shear_rate = 0.032) to 3 flips, under `rpy`, `lub` and `multipole` at
-orders L = 1 .. 4, two runs at a time, and reports the flip-to-flip times tau1, tau2, CPU
+orders L = 1 .. 5 (L = 5 alone takes ~11 min), two runs at a time, and reports the flip-to-flip times tau1, tau2, CPU
 seconds and RHS calls.  The reference is HYDROLIB (K. Hinsen's multipole + lubrication code,
 github.com/khinsen/HYDROLIB; Hinsen, Comput. Phys. Commun. 88, 327, 1995) as run for issue 17
 of this project by its author, with HYDROLIB's strain response added through its own multipole
@@ -35,7 +35,7 @@ import bench_ladder  # noqa: E402  (its run reader)
 
 SCENE = ["channel.walls=0", "flow.type=shear", "flow.shear_rate=0.032", "run.max_flips=3"]
 HYDROLIB_TAU = {2: 2310.8, 3: 2265.9, 4: 2297.8}
-CASES = [("rpy", None), ("lub", None)] + [("multipole", L) for L in (1, 2, 3, 4)]
+CASES = [("rpy", None), ("lub", None)] + [("multipole", L) for L in (1, 2, 3, 4, 5)]
 
 
 def one(fibflow, tmp, rung, L):

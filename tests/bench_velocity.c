@@ -20,6 +20,7 @@
 #include <time.h>
 #include "fibflow.h"
 #include "bench_util.h"
+#include "multipole.h"
 #include "multipole_rung.h"
 
 typedef struct bench_case {
@@ -104,7 +105,7 @@ int main(int argc, char **argv) {
       if (strcmp(T->name, "multipole") == 0) {
         /* dense solve of 3 L (L + 2) n unknowns: every order, up to N = 40 (0.3 s at L = 4) */
         if (n > 40) continue;
-        for (int L = 1; L <= 4; L++) {
+        for (int L = 1; L <= FIB_MP_LMAX; L++) {
           bench_case bc;
           if (case_alloc(&bc, T, n, &flow) || fib_multipole_set(bc.m, L, FIB_MP_LUB_CUTOFF, FIB_MP_LUB_TAPER))
             return 1;

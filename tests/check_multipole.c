@@ -483,7 +483,7 @@ static void chain_rates(int L, double cut, double th, int flow, double *rot, dou
  * The rung with HYDROLIB's cutoff (2.6 radii at L = 4) within 1 % of both; the aligned
  * rotation needs the strain response (off: a different rate, by > 5 %). */
 START_TEST(test_chain_convergence) {
-  double rot[2][5], str[2][5], pull[5];
+  double rot[2][FIB_MP_LMAX + 1], str[2][FIB_MP_LMAX + 1], pull[FIB_MP_LMAX + 1];
   printf("20-bead chain, l0 = 1.05, shear gdot = 1 (rotation, d ln|R|/dt) and end forces (d ln|R|/dt):\n");
   for (int L = 1; L <= FIB_MP_LMAX; L++) {
     double dummy;

@@ -115,8 +115,8 @@ fi
 if echo "$rungs" | grep -q '^  multipole '; then
   # unbounded fluid only: the default two-wall scene, and a bad order
   bad multipole-walls '' '--set model.rung=multipole|multipole|channel.walls = 2' --set model.rung=multipole
-  bad multipole-order '' 'model.multipole_order=5|in [1, 4]' --set model.rung=multipole --set channel.walls=0 \
-    --set flow.type=shear --set model.multipole_order=5
+  bad multipole-order '' 'model.multipole_order=6|in [1, 5]' --set model.rung=multipole --set channel.walls=0 \
+    --set flow.type=shear --set model.multipole_order=6
 fi
 
 # ---- options and output paths ------------------------------------------------
