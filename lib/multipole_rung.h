@@ -4,8 +4,8 @@
  *
  * Defaults and why:
  *   order L = 3 (HYDROLIB's l_max = 2, the order its guide recommends): on the seed fiber in
- *     unbounded shear the flip-to-flip time at L = 3 is within 1.4 % of L = 4 (README, rung
- *     table) at a third of the cost;
+ *     unbounded shear the flip-to-flip time at L = 3 is within 1.4 % of L = 4 and 1.2 % of
+ *     L = 5 (README, rung table) at a third and a seventh of their cost;
  *   lubrication cutoff 6a, taper 1a: the two-sphere remainder exact - order L (the FT functions,
  *     largest |X_L - X| / max(|X|, 1)) is 2.7e-5 at 5a and 5.9e-6 at 6a for L = 3 (1.5e-6 and
  *     2.3e-7 for L = 4, 4.5e-4 and 1.4e-4 for L = 2; fib_mp_two_sphere against
