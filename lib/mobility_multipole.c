@@ -161,6 +161,9 @@ static int prepare(const fib_mobility *m, const double *r, const mp_view *v) {
       for (int p = 0; p <= q; p++) v->B[(i * nb + p) + (i * nb + q) * n] = c->S[p * nb + q];
     for (size_t j = 0; j < i; j++) {
       const double d[3] = {r[3 * i] - r[3 * j], r[3 * i + 1] - r[3 * j + 1], r[3 * i + 2] - r[3 * j + 2]};
+      /* touching or overlapping spheres: outside the pair series' range (and lubrication
+       * keeps free beads apart, so only a failed step gets here) */
+      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 4.0 * c->a * c->a)) return FIB_ESOLVER;
       double *out = v->two; /* nb^2 scratch: the two-sphere work is free here */
       fib_mp_pair_block(c, d, out, v->blk);
       for (int q = 0; q < nb; q++) memcpy(v->B + j * nb + (i * nb + q) * n, out + q * nb, (size_t)nb * sizeof *out);
@@ -298,6 +301,13 @@ static int accepts(const fib_scene *s, char *msg, size_t len) {
                            "channel.walls = %ld: its wall stage is not built yet (use lub or "
                            "rpy-wall2 for walled scenes)",
                            s->walls);
+  /* the pair series holds for centre distances above 2a (one bead diameter, 1 d) */
+  for (size_t k = 0; k < s->n_fibers; k++)
+    if (!(s->fiber[k].l0 > 1.0))
+      return fib_error_raise(FIB_EREFUSED, msg, len,
+                             "multipole needs beads that do not touch (bond length above one bead "
+                             "diameter, 1 d), but fiber %zu has fiber.l0 = %g",
+                             k + 1, s->fiber[k].l0);
   return FIB_SUCCESS;
 }
 

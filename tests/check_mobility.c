@@ -496,6 +496,17 @@ START_TEST(test_pair_continuous_at_contact) {
   const fib_mobility_type *T = fib_mobility_registry[_i];
   if (!(T->caps & FIB_MOB_PAIR) || models_walls(T)) return;
   unsigned long long seed = 99 + (unsigned long long)_i;
+  {
+    /* a rung without an overlap branch (multipole: its pair series needs r > 2a) must refuse
+     * overlapping beads with FIB_ESOLVER rather than return numbers */
+    double r[6] = {0.4, -0.3, 20.0, 0.4, -0.3, 20.0 + 2.0 * A_BEAD * (1.0 - 1e-10)}, M[36];
+    fib_flow fl = poiseuille(1.0);
+    fib_mobility *m = make(T, 2, &fl);
+    int st = fib_mobility_assemble(m, r, M);
+    fib_mobility_free(m);
+    if (st == FIB_ESOLVER && strcmp(T->name, "multipole") == 0) return;
+    ck_assert_int_eq(st, FIB_SUCCESS);
+  }
   for (int rep = 0; rep < 4; rep++) {
     double e[3], Bm[9], Bp[9];
     random_unit(&seed, e);

@@ -532,7 +532,8 @@ START_TEST(test_doublet_jeffery) {
 }
 END_TEST
 
-/* The rung refuses walled scenes with a one-line reason, and its keys are range-checked. */
+/* The rung refuses walled scenes and touching beads with a one-line reason, overlapping
+ * positions with a status, and its keys are range-checked. */
 START_TEST(test_accepts) {
   char msg[256];
   for (long w = 1; w <= 2; w++) {
@@ -546,7 +547,21 @@ START_TEST(test_accepts) {
     ck_assert_msg(strstr(msg, "multipole") && strstr(msg, "channel.walls") && !strchr(msg, '\n'), "%s", msg);
     fib_scene_free(s);
   }
+  {
+    fib_scene *s = fib_scene_alloc();
+    char bad[64];
+    ck_assert_ptr_nonnull(s);
+    ck_assert_int_eq(fib_scene_set(s, "model.rung", "multipole", msg, sizeof msg), FIB_SUCCESS);
+    ck_assert_int_eq(fib_scene_set(s, "channel.walls", "0", msg, sizeof msg), FIB_SUCCESS);
+    ck_assert_int_eq(fib_scene_set(s, "flow.type", "shear", msg, sizeof msg), FIB_SUCCESS);
+    ck_assert_int_eq(fib_scene_set(s, "fiber.l0", "0.9", msg, sizeof msg), FIB_SUCCESS);
+    ck_assert_int_ne(fib_scene_validate(s, bad, sizeof bad, msg, sizeof msg), FIB_SUCCESS);
+    ck_assert_msg(strstr(msg, "fiber.l0 = 0.9") && !strchr(msg, '\n'), "%s", msg);
+    fib_scene_free(s);
+  }
   fib_mobility *m = rung(2, 3, 6.0, 1.0, &still);
+  double x[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.99}, F[6] = {0}, U[6];
+  ck_assert_int_eq(fib_mobility_velocity(m, x, F, U), FIB_ESOLVER); /* overlapping: refused */
   ck_assert_int_eq(fib_multipole_set(m, 0, 6.0, 1.0), FIB_ERANGE);
   ck_assert_int_eq(fib_multipole_set(m, FIB_MP_LMAX + 1, 6.0, 1.0), FIB_ERANGE);
   ck_assert_int_eq(fib_multipole_set(m, 3, 2.5, 1.0), FIB_ERANGE);
