@@ -3,6 +3,7 @@
 
     python3 scripts/derive/multipole.py            # derive, check, write lib/multipole_tables.c
     python3 scripts/derive/multipole.py --check    # derive, check, compare with the committed file
+    python3 scripts/derive/multipole.py --out F    # derive, check, write F (tests/test_multipole_tables.py)
 
 A developer tool only: the generated C is committed and the build never runs this script.
 Runtime about a minute (numpy).
@@ -358,6 +359,7 @@ def two_sphere_mobility(C, S, K, r, nb):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--check", action="store_true")
+    ap.add_argument("--out", default=OUT, help="where to write the C tables (default lib/multipole_tables.c)")
     args = ap.parse_args()
     fail = []
 
@@ -442,9 +444,9 @@ def main():
             same = f.read() == text
         print("lib/multipole_tables.c", "is current" if same else "DIFFERS")
         return 0 if same else 1
-    with open(OUT, "w") as f:
+    with open(args.out, "w") as f:
         f.write(text)
-    print("wrote", os.path.relpath(OUT))
+    print("wrote", os.path.relpath(args.out))
     return 0
 
 
