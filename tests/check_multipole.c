@@ -447,10 +447,11 @@ END_TEST
 /* End-to-end rotation rate (x-z plane) and stretch rate d ln|R|/dt of a straight chain of NB
  * beads, bond 1.05 d, tilted by th in the shear plane, force-free in shear gdot = 1 (flow = 1)
  * or pulled apart by unit end forces without flow (flow = 0). */
-static void chain_rates(int L, double cut, double th, int flow, double *rot, double *stretch) {
+static void chain_rates_strain(int L, double cut, double th, int flow, int strain, double *rot, double *stretch) {
   enum { NB = 20 };
   fib_flow sh = {&fib_flow_shear, 0.0, 1.0, 50.0};
   fib_mobility *m = rung(NB, L, cut, cut > 6.0 ? 1.0 : 0.0, flow ? &sh : &still);
+  ck_assert_int_eq(fib_multipole_set_strain_coupling(m, strain), FIB_SUCCESS);
   double r[3 * NB], F[3 * NB] = {0}, U[3 * NB];
   for (int k = 0; k < NB; k++) {
     double t = 1.05 * (k - 0.5 * (NB - 1));
@@ -476,12 +477,16 @@ static void chain_rates(int L, double cut, double th, int flow, double *rot, dou
   fib_mobility_free(m);
 }
 
-/* Oracles: convergence in L (the change from L = 3 to 4 is smaller than from 2 to 3), and
+static void chain_rates(int L, double cut, double th, int flow, double *rot, double *stretch) {
+  chain_rates_strain(L, cut, th, flow, 1, rot, stretch);
+}
+
+/* Oracles: convergence in L (the last step, L = 4 to 5, is smaller than the one before), and
  * HYDROLIB at L = 4 with its lubrication as run for issue 11 (its FT friction plus its own
  * multipole system's strain response; the numbers are the issue's): the flow-aligned chain
  * rotates at -3.7377e-3 gdot, and stretches at d ln|R|/dt = 0.02118 under unit end forces.
  * The rung with HYDROLIB's cutoff (2.6 radii at L = 4) within 1 % of both; the aligned
- * rotation needs the strain response (off: a different rate, by > 5 %). */
+ * rotation needs the strain response (off: the aligned chain does not rotate at all). */
 START_TEST(test_chain_convergence) {
   double rot[2][FIB_MP_LMAX + 1], str[2][FIB_MP_LMAX + 1], pull[FIB_MP_LMAX + 1];
   printf("20-bead chain, l0 = 1.05, shear gdot = 1 (rotation, d ln|R|/dt) and end forces (d ln|R|/dt):\n");
@@ -493,8 +498,8 @@ START_TEST(test_chain_convergence) {
     printf("  L = %d: aligned %.6e %.3e, tilted 30 deg %.6e %.6e, pulled %.6f\n", L, rot[0][L], str[0][L],
            rot[1][L], str[1][L], pull[L]);
   }
-  /* not monotone in L (issue 17 saw the same in HYDROLIB's tumbling times): the last step
-   * is the smallest of the orders that carry the stresslet */
+  /* not monotone in L (issue 17 saw the same in HYDROLIB's tumbling times), but each step from
+   * L = 3 on is smaller than the one before (doc/hydrodynamics.md 7.4); the last is asserted */
   const int K = FIB_MP_LMAX;
   ck_assert_msg(fabs(rot[0][K] - rot[0][K - 1]) < fabs(rot[0][K - 1] - rot[0][K - 2]), "aligned rotation");
   ck_assert_msg(fabs(rot[1][K] - rot[1][K - 1]) < fabs(rot[1][K - 1] - rot[1][K - 2]), "tilted rotation");
@@ -506,6 +511,10 @@ START_TEST(test_chain_convergence) {
   printf("  L = 4, HYDROLIB's cutoff: aligned rotation %.6e (HYDROLIB -3.7377e-3), pulled %.6f (0.02118)\n", r4, p4);
   fib_ck_rel(r4, -3.7377e-3, 0.01);
   fib_ck_rel(p4, 0.02118, 0.01);
+  double r4off;
+  chain_rates_strain(4, 2.6 + 1e-9, 0.0, 1, 0, &r4off, &s4);
+  printf("  without the strain response: aligned rotation %.6e\n", r4off);
+  ck_assert_msg(fabs(r4off / -3.7377e-3 - 1.0) > 0.05, "without the strain response the rotation is %g", r4off);
 }
 END_TEST
 
