@@ -2,7 +2,7 @@
  * (lib/multipole.h; doc/hydrodynamics.md 7).
  *
  * Why rotations: the pair series is tabulated for the pair axis along z, where it is
- * sparse (965 entries at L = 4 instead of 13 x 72^2); each pair's block is rotated to the
+ * sparse (1824 entries at L = 5 instead of 15 x 105^2); each pair's block is rotated to the
  * lab frame with the real Wigner matrices D^l_m'm(Q) = int Y_lm'(n) Y_lm(Q^T n) dn, Q e_z =
  * d^, computed by a quadrature exact for degree 2L (the basis kinds t = 0, 1, 2 are built
  * covariantly from Y_lm, so all three rotate with D^l):  B_lab = D B_aligned D^T. */
