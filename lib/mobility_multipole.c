@@ -5,7 +5,7 @@
  *   1. B (n = N nb unknowns: self blocks and every pair block, lib/multipole.c), Cholesky
  *      B = U^T U;
  *   2. Y = U^-T K and the truncated FT grand resistance R_L = Y^T Y (6N x 6N, unknowns
- *      ordered U_1 .. U_N, Omega_1 .. Omega_N); the strain drive Phi_L = Y^T L^-1 c_rel, c_rel
+ *      ordered U_1 .. U_N, Omega_1 .. Omega_N); the strain drive Phi_L = Y^T U^-T c_rel, c_rel
  *      the projection of the ambient flow relative to each bead's rigid part (its rate of
  *      strain and, for v0_x(z) flows, its curvature: the response to the ambient strain);
  *   3. lubrication (Cichocki et al. 1994, section V): every pair closer than the cutoff adds
