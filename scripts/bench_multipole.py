@@ -8,14 +8,12 @@ in unbounded simple shear at the default scene's local shear rate (channel.walls
 flow.type = shear, flow.shear_rate = 0.032) to 3 flips, under `rpy`, `lub` and `multipole` at
 orders L = 1 .. 5 (L = 5 alone takes ~11 min), two runs at a time, and reports the flip-to-flip times tau1, tau2, CPU
 seconds and RHS calls.  The reference is HYDROLIB (K. Hinsen's multipole + lubrication code,
-github.com/khinsen/HYDROLIB; Hinsen, Comput. Phys. Commun. 88, 327, 1995) as run for issue 17
-of this project by its author, with HYDROLIB's strain response added through its own multipole
-system and its lubrication cutoffs: tau = 2310.8, 2265.9, 2297.8 at L = 2, 3, 4 (its l_max =
-1, 2, 3).  Those three tumbling times are quoted, not rebuilt here (no time integrator was put
-around HYDROLIB); what was rebuilt is HYDROLIB's friction (scripts/derive/hydrolib_reference.py)
-and its strain response (scripts/derive/hydrolib_strain.py): the rung's velocities equal
-HYDROLIB's on chains and on the seed fiber's flip frame to 3e-9 at every order without
-lubrication (tests/check_multipole.c).
+github.com/khinsen/HYDROLIB; Hinsen, Comput. Phys. Commun. 88, 327, 1995) with its strain
+response driven through its own multipole system and its lubrication cutoffs, integrated by
+scripts/derive/hydrolib_tau.py (scipy LSODA, rtol 1e-8): the tau_1 of tests/data/hydrolib_tau.txt
+at L = 2, 3, 4 (its l_max = 1, 2, 3), read here; issue 17's author found the same (2310.8, 2265.9,
+2297.8).  The rung's velocities themselves equal HYDROLIB's on chains and on this fiber's flip
+frame to 3e-9 at every order without lubrication (tests/check_multipole.c).
 
 Written: out/bench/multipole.csv and out/bench/multipole.md (the table the README and
 doc/accuracy.md quote).
@@ -34,7 +32,25 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_ladder  # noqa: E402  (its run reader)
 
 SCENE = ["channel.walls=0", "flow.type=shear", "flow.shear_rate=0.032", "run.max_flips=3"]
-HYDROLIB_TAU = {2: 2310.8, 3: 2265.9, 4: 2297.8}
+HERE = os.path.dirname(os.path.abspath(__file__))
+TAU_FILE = os.path.join(HERE, "..", "tests", "data", "hydrolib_tau.txt")
+
+
+def hydrolib_tau(path=TAU_FILE):
+    """{L: tau_1} of HYDROLIB's runs at the file's standard tolerance (rtol 1e-08; the file also
+    holds a tighter rerun, marked in its section line)."""
+    out, rtol = {}, None
+    with open(path) as fh:
+        for line in fh:
+            if line.startswith("# ----"):
+                rtol = line.split("rtol")[1].split()[0] if "rtol" in line else None
+            elif line.startswith("lmax") and rtol == "1e-08":
+                t = line.split()
+                out[int(t[1]) + 1] = float(t[t.index("tau_1") + 1])
+    return out
+
+
+HYDROLIB_TAU = hydrolib_tau()
 CASES = [("rpy", None), ("lub", None)] + [("multipole", L) for L in (1, 2, 3, 4, 5)]
 
 

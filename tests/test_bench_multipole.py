@@ -2,7 +2,7 @@
 """The multipole trade table of `make bench` (scripts/bench_multipole.py) on synthetic runs.
 
 Oracle: hand-computed differences.  `multipole-L3` with tau1 = 2288.559 against HYDROLIB's
-2265.9 at L = 3 is +1.00 %; `multipole-L1` has no HYDROLIB number (dash); `rpy` has no order
+2265.857 at L = 3 (tests/data/hydrolib_tau.txt) is +1.00 %; `multipole-L1` has no HYDROLIB number (dash); `rpy` has no order
 (dash); a run that did not reach its flips (t-end, no tau) shows dashes and counts as bad.
 Prints "bench-multipole: N passed, M failed"."""
 
@@ -37,4 +37,8 @@ check(lines.get("`multipole-L4`", [""] * 7)[1:5] == ["–", "–", "2297.8", "�
       % lines.get("`multipole-L4`"))
 check(lines.get("`rpy`", [""] * 7)[5:7] == ["12.3", "3000"], "CPU and RHS columns: %r" % lines.get("`rpy`"))
 check(bad == 1, "one run short of its flips: %d" % bad)
+# the reference read from tests/data/hydrolib_tau.txt: its rtol 1e-8 runs, not the tighter rerun
+ref = B.hydrolib_tau()
+check(sorted(ref) == [2, 3, 4], "HYDROLIB tau at L = 2, 3, 4: %r" % ref)
+check(abs(ref.get(3, 0) - 2265.8565747998168) < 1e-9, "L = 3 is the rtol 1e-8 run: %r" % ref.get(3))
 sys.exit(check.summary())
