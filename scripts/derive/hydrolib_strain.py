@@ -82,16 +82,10 @@ SEED_KEYS = {"channel.walls": "0", "flow.type": "shear", "flow.shear_rate": "0.0
 SEED_FRAME = -1
 
 # --- our driver (the extension) -------------------------------------------------------------
-STRAIN_DRIVER = """\
-c     fibflow scripts/derive/hydrolib_strain.py: HYDROLIB's friction and the strain drive Phi.
-c     reads conf.in: nconf, then per configuration N lines x y z and one line with the ambient
-c     rate of strain E11 E12 E13 E21 ... E33 (traceless symmetric); writes out.txt: per
-c     configuration the 6N x 6N friction matrix (row by row, one number a line), then the 6N
-c     numbers Phi (F x y z, T x y z per sphere) on the spheres held fixed in the strain.
-#include "config.h"
-#include <subr.f>
-
-      program fstrain
+# Fortran pieces shared with scripts/derive/hydrolib_tau.py's server: the declarations of
+# HYDROLIB's common blocks the drivers read, the offsets of its rank-2 slots, and the strain
+# right-hand side solved with its Cholesky factor (phi from the strain e).
+F_DECLS = """\
       implicit none
       integer n,lm,im,nc,dims
       parameter (n = _NP_, lm = _LM_, im = lm+1, nc = 2*im+1)
@@ -110,26 +104,9 @@ c     numbers Phi (F x y z, T x y z per sphere) on the spheres held fixed in the
       integer ttype(3*lm+3),trank(3*lm+3),tindex(3*lm+3)
       common /tens/ ttype,trank,tindex
       double precision e(3,3),c0(5),u(5),w(n*dims),phi(6*n)
-      integer i,j,k,m,ic,nconf,info,i0,i2,p
-      integer idx(3)
+"""
 
-      call init
-      open(10, file='conf.in', status='old')
-      open(11, file='out.txt', status='replace')
-      read(10,*) nconf
-      do 500 ic = 1,nconf
-      do 10 j = 1,n
-         read(10,*) c(0,j),c(1,j),c(2,j)
-10    continue
-      read(10,*) ((e(i,j), j=1,3), i=1,3)
-c     HYDROLIB's own evaluation: T = I + S M^1/2 G M^1/2 S, its Cholesky factor left in the
-c     blank common t (PACKED, POSDEF), the friction in /frict/ (+ FT lubrication if compiled in)
-      call eval
-      do 20 i = 1,6*n
-         do 21 j = 1,6*n
-            write(11,'(ES26.17E3)') fr(i,j)
-21       continue
-20    continue
+F_SLOTS = """\
 c     offsets of the rank-2 slots, sigma = 0 (type 0) and sigma = 2 (type 2)
       i0 = -1
       i2 = -1
@@ -137,11 +114,9 @@ c     offsets of the rank-2 slots, sigma = 0 (type 0) and sigma = 2 (type 2)
          if (trank(k).eq.2 .and. ttype(k).eq.0) i0 = tindex(k)
          if (trank(k).eq.2 .and. ttype(k).eq.2) i2 = tindex(k)
 30    continue
-      do 40 j = 1,n*dims
-         w(j) = 0.d0
-40    continue
-      if (lm .ge. 1) then
-c        c0 = the independent components of E in HYDROLIB's order (powers dx, dy, dz)
+"""
+
+F_STRAIN = """\
          do 50 m = 1,5
             p = 0
             do 51 k = 1,dx(2,m)
@@ -185,6 +160,46 @@ c     forces and torques as evalf forms them (rank-1 slots in the order z, y, x)
          phi(6*j+5) = 2.d0*zs(0,2)*w(j*dims+5)
          phi(6*j+6) = 2.d0*zs(0,2)*w(j*dims+4)
 80    continue
+"""
+
+STRAIN_DRIVER = ("""\
+c     fibflow scripts/derive/hydrolib_strain.py: HYDROLIB's friction and the strain drive Phi.
+c     reads conf.in: nconf, then per configuration N lines x y z and one line with the ambient
+c     rate of strain E11 E12 E13 E21 ... E33 (traceless symmetric); writes out.txt: per
+c     configuration the 6N x 6N friction matrix (row by row, one number a line), then the 6N
+c     numbers Phi (F x y z, T x y z per sphere) on the spheres held fixed in the strain.
+#include "config.h"
+#include <subr.f>
+
+      program fstrain
+""" + F_DECLS + """\
+      integer i,j,k,m,ic,nconf,info,i0,i2,p
+      integer idx(3)
+
+      call init
+      open(10, file='conf.in', status='old')
+      open(11, file='out.txt', status='replace')
+      read(10,*) nconf
+      do 500 ic = 1,nconf
+      do 10 j = 1,n
+         read(10,*) c(0,j),c(1,j),c(2,j)
+10    continue
+      read(10,*) ((e(i,j), j=1,3), i=1,3)
+c     HYDROLIB's own evaluation: T = I + S M^1/2 G M^1/2 S, its Cholesky factor left in the
+c     blank common t (PACKED, POSDEF), the friction in /frict/ (+ FT lubrication if compiled in)
+      call eval
+      do 20 i = 1,6*n
+         do 21 j = 1,6*n
+            write(11,'(ES26.17E3)') fr(i,j)
+21       continue
+20    continue
+""" + F_SLOTS + """\
+      do 40 j = 1,n*dims
+         w(j) = 0.d0
+40    continue
+      if (lm .ge. 1) then
+c        c0 = the independent components of E in HYDROLIB's order (powers dx, dy, dz)
+""" + F_STRAIN + """\
       do 90 j = 1,6*n
          write(11,'(ES26.17E3)') phi(j)
 90    continue
@@ -192,7 +207,7 @@ c     forces and torques as evalf forms them (rank-1 slots in the order z, y, x)
       close(10)
       close(11)
       end
-"""
+""")
 
 
 class Hydrolib:

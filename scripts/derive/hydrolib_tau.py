@@ -72,7 +72,7 @@ KEYS = {"channel.walls": "0", "flow.type": "shear", "flow.shear_rate": "%g" % GD
 N_FLIPS = 3
 
 # --- our server (the extension; HYDROLIB's objects unmodified) ------------------------------
-SERVER = """\
+SERVER = ("""\
 c     fibflow scripts/derive/hydrolib_tau.py: a persistent HYDROLIB velocity server.
 c     stdin, per request: ncfg (<= 0 ends), then per configuration N lines x y z, N lines
 c     Fx Fy Fz, 6N numbers dPhi, gdot.  stdout per configuration: 3N numbers U, 3N Omega,
@@ -82,36 +82,13 @@ c     LAPACK's messages) is an error for the client.
 #include <subr.f>
 
       program fserve
-      implicit none
-      integer n,lm,im,nc,dims
-      parameter (n = _NP_, lm = _LM_, im = lm+1, nc = 2*im+1)
-      parameter (dims = 3*(lm+1)*(lm+3))
-      double precision c(0:2,n)
-      common /conf/ c
-      double precision fr(6*n,6*n)
-      common /frict/ fr
-      double precision t(n*dims*(n*dims+1)/2)
-      common t
-      integer dx(2*im,4*im+1),dy(2*im,4*im+1),dz(2*im,4*im+1)
-      double precision trm(im,nc,nc),trms(im,nc,nc)
-      common /tdf/ dx,dy,dz,trm,trms
-      double precision z(0:lm,4),zs(0:lm,4)
-      common /zm/ z,zs
-      integer ttype(3*lm+3),trank(3*lm+3),tindex(3*lm+3)
-      common /tens/ ttype,trank,tindex
-      double precision e(3,3),c0(5),u(5),w(n*dims),phi(6*n)
+""" + hstr.F_DECLS + """\
       double precision f(3,n),dphi(6*n),rhs(6*n),a(6*n,6*n),gd
       integer i,j,k,m,ic,ncfg,info,i0,i2,p,ios
       integer idx(3),ipiv(6*n)
 
       call init
-c     offsets of the rank-2 slots, sigma = 0 (type 0) and sigma = 2 (type 2)
-      i0 = -1
-      i2 = -1
-      do 30 k = 1,3*lm+3
-         if (trank(k).eq.2 .and. ttype(k).eq.0) i0 = tindex(k)
-         if (trank(k).eq.2 .and. ttype(k).eq.2) i2 = tindex(k)
-30    continue
+""" + hstr.F_SLOTS + """\
 100   continue
       read(5,*,iostat=ios) ncfg
       if (ios .ne. 0 .or. ncfg .le. 0) goto 900
@@ -139,46 +116,7 @@ c     the Cholesky factor of T = I + S M^1/2 G M^1/2 S in the blank common t
          w(j) = 0.d0
 40    continue
       if (lm .ge. 1) then
-         do 50 m = 1,5
-            p = 0
-            do 51 k = 1,dx(2,m)
-               p = p+1
-               idx(p) = 1
-51          continue
-            do 52 k = 1,dy(2,m)
-               p = p+1
-               idx(p) = 2
-52          continue
-            do 53 k = 1,dz(2,m)
-               p = p+1
-               idx(p) = 3
-53          continue
-            if (p .ne. 2) stop 'rank 2 component?'
-            c0(m) = e(idx(1),idx(2))
-50       continue
-         do 60 m = 1,5
-            u(m) = 0.d0
-            do 61 k = 1,5
-               u(m) = u(m) + trms(2,m,k)*c0(k)
-61          continue
-60       continue
-         do 70 j = 0,n-1
-            do 71 m = 1,5
-               w(j*dims+i0+m) = zs(1,1)*u(m)
-               w(j*dims+i2+m) = zs(1,4)*u(m)
-71          continue
-70       continue
-         call dpptrs('U',dims*n,1,t,w,dims*n,info)
-         if (info .ne. 0) print *,'Error during strain solution',info
-      endif
-      do 80 j = 0,n-1
-         phi(6*j+1) = zs(0,1)*w(j*dims+3)+zs(0,4)*w(j*dims+9)
-         phi(6*j+2) = zs(0,1)*w(j*dims+2)+zs(0,4)*w(j*dims+8)
-         phi(6*j+3) = zs(0,1)*w(j*dims+1)+zs(0,4)*w(j*dims+7)
-         phi(6*j+4) = 2.d0*zs(0,2)*w(j*dims+6)
-         phi(6*j+5) = 2.d0*zs(0,2)*w(j*dims+5)
-         phi(6*j+6) = 2.d0*zs(0,2)*w(j*dims+4)
-80    continue
+""" + hstr.F_STRAIN + """\
 c     torque-free spheres under F: zeta (U - U_inf, Omega - Omega_inf) = (F, 0) + Phi + dPhi
       do 90 j = 0,n-1
          do 91 k = 1,3
@@ -212,7 +150,7 @@ c     torque-free spheres under F: zeta (U - U_inf, Omega - Omega_inf) = (F, 0) 
       goto 100
 900   continue
       end
-"""
+""")
 
 
 class Server:
