@@ -5,9 +5,11 @@ Oracle: scripts/derive/multipole.py, rerun here into a temporary file; the gener
 checks its tables (orthonormal basis, one sphere's Stokes and rotational drag and Lamb's
 toroidal eigenvalues, the series stopping at order 2L + 4, a brute-force double surface
 quadrature at r = 8a, the RPY limit at L = 1) and exits non-zero if one fails.  The committed
-file must hold the same entries (the same indices, powers and exponents, exactly) and the same numbers to
-1e-12 of the largest of each table (the last bits may differ with numpy's and the BLAS's
-summation order).  Prints "multipole-tables: N passed, M failed"."""
+file must describe the same tables: every pair-series, self-block, spherical-harmonic and
+moment entry equal to 1e-12 of its table's largest, an entry missing on one side counting as
+zero.  (The generator drops entries below 1e-14 of the largest as rounding, so which of those
+tiny entries are written depends on numpy's and the BLAS's summation order: seen on CI, one
+entry more of the 1824 pair entries.)  Prints "multipole-tables: N passed, M failed"."""
 
 import os
 import re
@@ -24,8 +26,8 @@ check = Checks("multipole-tables")
 NUM = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
 
-def tables(path):
-    """{array name: list of its numbers} of a generated C file."""
+def arrays(path):
+    """{array name: list of its numbers (ints where written as integers)} of a generated C file."""
     out, name = {}, None
     with open(path) as fh:
         for line in fh:
@@ -41,23 +43,35 @@ def tables(path):
     return out
 
 
+def tables(path):
+    """The tables as maps from their keys to values: pair {(k, j, N): c}, self {(k, j): c},
+    spherical harmonics {(harmonic, i, j, k): c}, moments {position: value}."""
+    a = arrays(path)
+    pair = {tuple(a["fib_mp_pair"][q:q + 3]): a["fib_mp_pair"][q + 3] for q in range(0, len(a["fib_mp_pair"]), 4)}
+    self_ = {tuple(a["fib_mp_self"][q:q + 2]): a["fib_mp_self"][q + 3] for q in range(0, len(a["fib_mp_self"]), 4)}
+    start, terms = a["fib_mp_sh_start"], a["fib_mp_sh_terms"]
+    sh = {}
+    for h in range(len(start) - 1):
+        for t in range(start[h], start[h + 1]):
+            sh[(h,) + tuple(terms[4 * t:4 * t + 3])] = terms[4 * t + 3]
+    mom = dict(enumerate(a["fib_mp_moment"]))
+    return {"pair series": pair, "self block": self_, "spherical harmonics": sh, "moments": mom,
+            "moment exponents": dict(enumerate(a["fib_mp_moment_exp"]))}
+
+
 with tempfile.TemporaryDirectory() as tmp:
     fresh = os.path.join(tmp, "tables.c")
     p = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "derive", "multipole.py"), "--out", fresh],
                        capture_output=True, text=True)
     check(p.returncode == 0, "the generator's own checks pass: %s" % (p.stdout[-400:] + p.stderr[-400:]))
     if p.returncode == 0:
-        a, b = tables(os.path.join(ROOT, "lib", "multipole_tables.c")), tables(fresh)
-        check(sorted(a) == sorted(b), "the same arrays: %s / %s" % (sorted(a), sorted(b)))
-        for name in sorted(set(a) & set(b)):
-            x, y = a[name], b[name]
-            if len(x) != len(y):
-                check(False, "%s: %d numbers committed, %d generated" % (name, len(x), len(y)))
-                continue
-            ints = [(u, v) for u, v in zip(x, y) if isinstance(u, int) or isinstance(v, int)]
-            check(all(u == v for u, v in ints), "%s: the same indices, powers and exponents" % name)
-            fl = [(u, v) for u, v in zip(x, y) if isinstance(u, float) and isinstance(v, float)]
-            scale = max([abs(v) for _, v in fl] + [1e-300])
-            dev = max([abs(u - v) for u, v in fl] + [0.0]) / scale
-            check(dev <= 1e-12, "%s: committed = generated to %.2g of its largest entry" % (name, dev))
+        A, B = tables(os.path.join(ROOT, "lib", "multipole_tables.c")), tables(fresh)
+        for name in A:
+            x, y = A[name], B[name]
+            keys = set(x) | set(y)
+            scale = max([abs(v) for v in y.values()] + [1e-300])
+            dev = max([abs(x.get(k, 0) - y.get(k, 0)) for k in keys] + [0.0]) / scale
+            check(dev <= 1e-12, "%s: committed = generated to %.2g of the largest entry (%d / %d entries)"
+                  % (name, dev, len(x), len(y)))
+        check(A["moment exponents"] == B["moment exponents"], "the same moment exponents")
 sys.exit(check.summary())
