@@ -165,6 +165,15 @@ int fib_lub_pair_invert(const double in[FIB_LUB_PAIR_N], double out[FIB_LUB_PAIR
  * (clamped to [FIB_LUB_GAP_MIN, FIB_LUB_WALL_EPS_MAX]). */
 void fib_lub_wall_exact(double eps, double W[FIB_LUB_WALL_N]);
 
+/* The C^1 taper of the near-field corrections (lub_rung.h, multipole_rung.h): 1 up to
+ * cut - taper, 0 from cut on, 1 - u^2 (3 - 2u) in between (u the position in the taper). */
+static inline double fib_lub_taper(double x, double cut, double taper) {
+  if (x >= cut) return 0.0;
+  if (x <= cut - taper) return 1.0;
+  double u = (x - (cut - taper)) / taper;
+  return 1.0 - u * u * (3.0 - 2.0 * u);
+}
+
 /* D[144] = the 12 x 12 FT two-sphere resistance (or mobility-inverse) block with the ten
  * scalar coefficients X[10] (Jeffrey & Onishi 1984 normalisation: A-type by 6 pi eta a,
  * B-type by 4 pi eta a^2, C-type by 8 pi eta a^3; eta = 1/pi), local order (Omega_i,

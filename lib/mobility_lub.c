@@ -184,14 +184,6 @@ int fib_lub_set_strain_coupling(fib_mobility *m, int on) {
   return FIB_SUCCESS;
 }
 
-/* w = 1 for x <= cut - taper, 0 for x >= cut, 1 - 3u^2 + 2u^3 between. */
-static double weight(double x, double cut, double taper) {
-  if (x >= cut) return 0.0;
-  if (x <= cut - taper) return 1.0;
-  double u = (x - (cut - taper)) / taper;
-  return 1.0 - u * u * (3.0 - 2.0 * u);
-}
-
 /* Height of bead i over wall k (0: z = 0, 1: z = h), in units of a. */
 static double wall_height(const fib_mobility *m, const double *r, size_t i, int k) {
   return (k ? m->h - r[3 * i + 2] : r[3 * i + 2]) / m->a;
@@ -276,7 +268,7 @@ static int pair_block(const fib_mobility *m, const lub_view *v, size_t i, size_t
   const size_t n = m->n;
   const double a = m->a;
   double d[3], r = pair_distance(v->xt, i, j, d), s = r / a;
-  double w = weight(s, v->st->pair_cut, v->st->pair_taper);
+  double w = fib_lub_taper(s, v->st->pair_cut, v->st->pair_taper);
   if (w == 0.0) return 0;
   if (!(r > 0.0)) return -FIB_ESOLVER;
   if (!have) {
@@ -343,7 +335,7 @@ static int wall_block(const fib_mobility *m, const double *r, const lub_view *v,
                       double D[36], size_t gi[6]) {
   const size_t n = m->n;
   const double a = m->a, cA = 6.0 * a, cB = 4.0 * a * a, cC = 8.0 * a * a * a;
-  double hh = wall_height(m, r, i, k), w = weight(hh, v->st->wall_cut, v->st->wall_taper);
+  double hh = wall_height(m, r, i, k), w = fib_lub_taper(hh, v->st->wall_cut, v->st->wall_taper);
   if (w == 0.0) return 0;
   double W[FIB_LUB_WALL_N], Rf[36];
   fib_lub_wall_exact(hh - 1.0, W);
@@ -599,7 +591,7 @@ static int lub_ambient(const fib_mobility *m, const double *r, double *U) {
         double rr = pair_distance(v.xt, i, j, dd), s = rr / m->a;
         for (int p = 0; p < 3; p++) dd[p] /= rr;
         if (pair_far(s, Xf)) return FIB_ESOLVER;
-        pair_strain(m->a, s, weight(s, v.st->pair_cut, v.st->pair_taper), dd, Xf, Ec, E + 9 * i,
+        pair_strain(m->a, s, fib_lub_taper(s, v.st->pair_cut, v.st->pair_taper), dd, Xf, Ec, E + 9 * i,
                     E + 9 * j, v.b[i] * v.b[j], G);
         for (int P = 0; P < 12; P++) bv[gi[P]] -= G[P];
       }

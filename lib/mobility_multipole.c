@@ -45,7 +45,7 @@ static size_t round8(size_t x) { return (x + 7u) & ~(size_t)7u; }
 
 static size_t doubles(size_t N) {
   const size_t nb = FIB_MP_NBMAX, n = N * nb, n6 = 6 * N;
-  return n * n + 2 * n * n6 + n6 * n6 + n + 3 * n6 + 3 * N + 3 * nb * nb + FIB_MP_NROT +
+  return n * n + 2 * n * n6 + n6 * n6 + n + 3 * n6 + 3 * N + 2 * nb * nb + FIB_MP_NROT +
          fib_mp_two_work(FIB_MP_NBMAX);
 }
 
@@ -73,7 +73,7 @@ static mp_view view(const fib_mobility *m) {
   v.rc = p;
   p += 3 * N;
   v.blk = p;
-  p += 3 * FIB_MP_NBMAX * FIB_MP_NBMAX + FIB_MP_NROT;
+  p += 2 * FIB_MP_NBMAX * FIB_MP_NBMAX + FIB_MP_NROT;
   v.two = p;
   return v;
 }
@@ -113,13 +113,6 @@ int fib_multipole_set_strain_coupling(fib_mobility *m, int on) {
   v.st->strain_off = !on;
   v.st->cached = 0;
   return FIB_SUCCESS;
-}
-
-static double weight(double s, double cut, double taper) {
-  if (s >= cut) return 0.0;
-  if (taper <= 0.0 || s <= cut - taper) return 1.0;
-  double u = (s - (cut - taper)) / taper;
-  return 1.0 - 3.0 * u * u + 2.0 * u * u * u;
 }
 
 /* c_rel of bead i (nb entries) and its rigid ambient motion (v0, omega0/2). */
@@ -216,7 +209,7 @@ static int prepare(const fib_mobility *m, const double *r, const mp_view *v) {
     for (size_t j = i + 1; j < N; j++) {
       double d[3] = {r[3 * j] - r[3 * i], r[3 * j + 1] - r[3 * i + 1], r[3 * j + 2] - r[3 * i + 2]};
       const double rr = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), s = rr / a;
-      const double w = weight(s, v->st->cut, v->st->taper);
+      const double w = fib_lub_taper(s, v->st->cut, v->st->taper);
       if (w == 0.0) continue;
       for (int p = 0; p < 3; p++) d[p] /= rr; /* unit vector from i (1) to j (2) */
       double XL[10], gL[3], X[10], G[FIB_LUB_STRAIN_N], dX[10], D[144];

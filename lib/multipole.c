@@ -80,8 +80,6 @@ int fib_mp_init(fib_mp *c, int L, double a, double eta) {
     const fib_mp_entry *t = &fib_mp_self[e];
     if (t->k < nb && t->j < nb) c->S[t->k * nb + t->j] = c->c8 * t->c;
   }
-  for (int e = 0; e < fib_mp_pair_n; e++)
-    if (fib_mp_pair[e].k < nb && fib_mp_pair[e].j < nb) c->npair++;
   const int m0 = moment_index(0, 0, 0), mz2 = moment_index(0, 0, 2);
   const int m1[3] = {moment_index(1, 0, 0), moment_index(0, 1, 0), moment_index(0, 0, 1)};
   for (int k = 0; k < nb; k++)
@@ -157,7 +155,7 @@ static int rot_of(int l) {
 
 void fib_mp_pair_block(const fib_mp *c, const double d[3], double *B, double *work) {
   const int nb = c->nb, L = c->L;
-  double *Ba = work, *T = work + nb * nb, *D = work + 3 * nb * nb;
+  double *Ba = work, *T = work + nb * nb, *D = work + 2 * nb * nb;
   const double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
   const double dh[3] = {d[0] / r, d[1] / r, d[2] / r};
   fib_mp_pair_aligned(c, r, Ba);

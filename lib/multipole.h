@@ -76,7 +76,6 @@ typedef struct fib_mp {
   double K[FIB_MP_NBMAX * 6];            /* rigid map, row-major nb x 6: (U_xyz, Omega_xyz) */
   double E[FIB_MP_NBMAX * 9];            /* strain map: c_k = sum_bd E[9k + 3b + d] e_bd */
   double H[FIB_MP_NBMAX * 3];            /* curvature map: c_k += sum_b H[3k + b] d2v_b/dz2 */
-  int npair;                             /* entries of fib_mp_pair with k, k' < nb */
 } fib_mp;
 
 /* Fill *c for order L (1 .. FIB_MP_LMAX), sphere radius a and viscosity eta (units of the
@@ -87,7 +86,7 @@ int fib_mp_init(fib_mp *c, int L, double a, double eta);
 void fib_mp_sh(int L, const double x[3], double *Y);
 
 /* B[nb * nb] (row-major, overwritten) = the pair block B_ij for d = R_i - R_j (|d| > 2a
- * for the series to hold), work[3 nb^2 + FIB_MP_NROT] scratch. */
+ * for the series to hold), work[2 nb^2 + FIB_MP_NROT] scratch. */
 void fib_mp_pair_block(const fib_mp *c, const double d[3], double *B, double *work);
 
 /* Ba[nb * nb] (row-major, overwritten) = the pair block for R_i - R_j = r z^. */
